@@ -639,6 +639,9 @@ def documented_paths(node=VEHICLE, prefix: str = "") -> set[str]:
     elif isinstance(node, ArrayOf):
         out |= documented_paths(node.item, prefix)
     elif isinstance(node, MapOf):
-        if not isinstance(node.value, Field):
+        # Map values are documented once under their own name (e.g. `signal.type`).
+        if node.value is SIGNAL:
+            out |= documented_paths(SIGNAL, "signal")
+        elif not isinstance(node.value, Field):
             out |= documented_paths(node.value, prefix + ".<name>")
     return out

@@ -400,7 +400,8 @@ def parse_spec(doc: dict, *, file: str = "<memory>") -> VehicleSpec:
     """
     problems: list[Problem] = []
     clean = schema.validate(schema.VEHICLE, doc, (), file, problems)
-    if clean is None:
+    if problems or clean is None:
+        # Cross-field checks need every field valid; report these first.
         raise SpecError(problems)
     units_raw = clean.get("units") or []
     _cross_checks(clean, units_raw, file, problems)

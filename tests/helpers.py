@@ -1,0 +1,82 @@
+"""Small vehicles built in code for tests (ISO 8855 frame unless stated)."""
+
+from __future__ import annotations
+
+import copy
+
+MOTOR = {
+    "torque_constant_Nm_per_A": 0.114,
+    "gear_ratio": 9.9,
+    "rotor_inertia_kgm2": 0.0025,
+    "viscous_damping_Nms_per_rad": 0.0228,
+}
+RR = {"model": "constant", "f_r": 0.02}
+
+
+def driving(name, x, y, **kw):
+    u = {
+        "name": name,
+        "kind": "driving",
+        "position_m": [x, y],
+        "radius_m": 0.075,
+        "mass_kg": 5.0,
+        "spin_inertia_kgm2": 0.002,
+        "cornering_stiffness_N_per_rad": 4000.0,
+        "rolling_resistance": dict(RR),
+        "motor": dict(MOTOR),
+    }
+    u.update(kw)
+    return u
+
+
+def steered(name, x, y, *, kind="driving_steering", steering=None, **kw):
+    u = {
+        "name": name,
+        "kind": kind,
+        "position_m": [x, y],
+        "radius_m": 0.075,
+        "mass_kg": 5.0,
+        "spin_inertia_kgm2": 0.002,
+        "steer_inertia_kgm2": 0.05,
+        "cornering_stiffness_N_per_rad": 4000.0,
+        "rolling_resistance": dict(RR),
+        "steering": steering or {"type": "A", "offset_m": 0.0, "column_length_m": 0.1},
+    }
+    if kind == "driving_steering":
+        u["motor"] = dict(MOTOR)
+    u.update(kw)
+    return u
+
+
+def caster(name, x, y, *, trail=0.0, **kw):
+    u = {
+        "name": name,
+        "kind": "caster",
+        "position_m": [x, y],
+        "radius_m": 0.05,
+        "mass_kg": 1.0,
+        "spin_inertia_kgm2": 0.001,
+        "steer_inertia_kgm2": 0.001,
+        "caster": {"trail_m": trail, "column_length_m": 0.05},
+        "side_friction": {"law": "coulomb", "k_cn": 0.01},
+        "rolling_resistance": dict(RR),
+    }
+    u.update(kw)
+    return u
+
+
+def vehicle(units, *, mass=60.0, load=None, **kw):
+    d = {
+        "name": "test",
+        "body": {"mass_kg": mass, "cg_height_m": 0.3, "yaw_inertia_kgm2": 5.0},
+        "units": copy.deepcopy(units),
+    }
+    if load is not None:
+        d["load"] = load
+    d.update(kw)
+    return d
+
+
+def diff_drive(**kw):
+    """Two driving wheels at y = +-0.25 and a front caster: determinate, (2,0)."""
+    return vehicle([driving("left", 0.0, 0.25), driving("right", 0.0, -0.25), caster("caster", 0.4, 0.0)], **kw)
