@@ -1,7 +1,104 @@
-"""``agv-mj simulate``: registered here so cli.py stays small."""
+"""``agv-mj simulate`` and ``agv-mj bench``: registered here so cli.py stays small."""
 
 from __future__ import annotations
 
+import sys
+import tomllib
+from pathlib import Path
+
+from agv_mj.errors import EngineError, Problem, SpecError
+
+TRACE_SUFFIXES = (".csv", ".npz")
+
+
+def load_inputs(path: str, spec):
+    """Read an inputs TOML file (an ``[inputs]`` table) and check it against ``spec``."""
+    from agv_mj import schema
+    from agv_mj.spec import _check_inputs, _schedule
+
+    file = str(path)
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SpecError([Problem(file, "", None, "file not found")]) from None
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError([Problem(file, "", None, f"is not valid TOML: {e}")]) from None
+    problems: list[Problem] = []
+    top = schema.Table("inputs file", {"inputs": schema.INPUTS})
+    clean = schema.validate(top, doc, (), file, problems)
+    if "inputs" not in doc and not problems:
+        problems.append(Problem(file, "inputs", None, "is required but missing"))
+    if problems:
+        raise SpecError(problems)
+    units_raw = [
+        {"name": u.name, "kind": u.kind, "motor": {"back_emf_Vs_per_rad": u.motor.back_emf_Vs_per_rad, "resistance_ohm": u.motor.resistance_ohm} if u.motor else None}
+        for u in spec.units
+    ]
+    _check_inputs(clean, units_raw, file, problems)
+    if problems:
+        raise SpecError(problems)
+    # Inputs files are written in the vehicle file's frame.
+    return _schedule(clean["inputs"], spec.source_frame)
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr, shown only on a terminal."""
+
+    def __init__(self, label: str, stream=sys.stderr):
+        self.label, self.stream = label, stream
+        self.enabled = stream.isatty()
+
+    def __call__(self, frac: float) -> None:
+        if self.enabled:
+            n = int(30 * frac)
+            self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%")
+            if frac >= 1:
+                self.stream.write("\n")
+            self.stream.flush()
+
+
+def _cmd_simulate(args) -> int:
+    from agv_mj.analytic import simulate
+    from agv_mj.spec import load_spec
+
+    out = Path(args.output)
+    if out.suffix not in TRACE_SUFFIXES:
+        raise SpecError([Problem(str(out), "-o", str(out), "trace suffix is not supported", choices=TRACE_SUFFIXES)])
+    spec = load_spec(args.file)
+    schedule = load_inputs(args.inputs, spec) if args.inputs else None
+    if args.duration is not None and not args.duration > 0:
+        raise EngineError(f"--duration {args.duration}: must be > 0")
+    if args.engine != "analytic":
+        raise EngineError(f"--engine {args.engine}: not available yet; valid choices: analytic")
+    trace = simulate(spec, schedule, duration_s=args.duration, dt_s=args.dt, method=args.method, progress=ProgressBar(spec.name))
+    trace.write(out)
+    print(f"wrote {out}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from agv_mj import bench
+
+    if args.engine != "analytic":
+        raise EngineError(f"bench {args.engine}: not available yet; valid choices: analytic")
+    bench.analytic(args.file, batch=args.batch, steps=args.steps)
+    return 0
+
 
 def register(sub) -> None:
-    """No engine commands yet."""
+    s = sub.add_parser("simulate", help="integrate a vehicle and write a trace")
+    s.add_argument("file", help="vehicle TOML file")
+    s.add_argument("--engine", default="analytic", choices=["analytic", "mujoco"], help="which engine (default analytic)")
+    s.add_argument("--inputs", help="inputs TOML file with an [inputs] table (default: the vehicle file's own)")
+    s.add_argument("--duration", type=float, help="seconds (default: the schedule's duration_s)")
+    s.add_argument("--dt", type=float, default=5e-4, help="step size in s (rk4) or first trial step (rk45)")
+    s.add_argument("--method", default="rk4", choices=["rk4", "rk45"], help="integrator")
+    s.add_argument("-o", "--output", required=True, help="trace file (.csv or .npz)")
+    s.set_defaults(func=_cmd_simulate)
+
+    b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
+    b.add_argument("engine", choices=["analytic", "mujoco"])
+    b.add_argument("--file", default=str(Path(__file__).resolve().parent.parent / "models" / "concic3.toml"))
+    b.add_argument("--batch", type=int, default=1024)
+    b.add_argument("--steps", type=int, default=200)
+    b.set_defaults(func=_cmd_bench)
