@@ -44,9 +44,9 @@ def load_inputs(path: str, spec):
 class ProgressBar:
     """A one-line progress bar on stderr, shown only on a terminal."""
 
-    def __init__(self, label: str, stream=sys.stderr):
-        self.label, self.stream = label, stream
-        self.enabled = stream.isatty()
+    def __init__(self, label: str, stream=None):
+        self.label, self.stream = label, stream or sys.stderr
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def __call__(self, frac: float) -> None:
         if self.enabled:

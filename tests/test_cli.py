@@ -68,3 +68,42 @@ def test_bad_file_one_line_per_problem_no_traceback(tmp_path):
 def test_missing_file_exit_code(tmp_path, capsys):
     assert main(["describe", str(tmp_path / "none.toml")]) == 2
     assert "file not found" in capsys.readouterr().err
+
+
+def test_simulate_writes_a_trace_with_the_documented_columns(tmp_path, capsys):
+    from agv_mj.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
+
+    out = tmp_path / "c2.npz"
+    inputs = tmp_path / "in.toml"
+    inputs.write_text('[inputs]\nduration_s = 0.2\n[inputs.current_A]\nleft = { type = "step", after = 1.0 }\n')
+    assert main(["simulate", str(MODELS[0]), "--inputs", str(inputs), "-o", str(out)]) == 0
+    tr = Trace.read(out)
+    assert set(BODY_COLUMNS) <= set(tr.names)
+    for unit in ("left", "right", "rear_caster", "front_caster"):
+        for c in UNIT_COLUMNS:
+            assert f"{unit}.{c}" in tr.names
+    assert tr["time_s"][-1] == pytest.approx(0.2)
+    assert tr["left.current_A"][-1] == 1.0 and tr["right.current_A"][-1] == 0.0
+    csv = tmp_path / "c2.csv"
+    assert main(["simulate", str(MODELS[0]), "--duration", "0.05", "-o", str(csv)]) == 0
+    assert Trace.read(csv)["u_mps"].shape == (6,)
+
+
+@pytest.mark.parametrize(
+    "extra,inputs_text,expect",
+    [
+        (["-o", "out.txt"], None, "valid choices: .csv, .npz"),
+        (["-o", "out.csv", "--duration", "-1"], None, "--duration -1.0: must be > 0"),
+        (["-o", "out.csv", "--inputs", "in.toml"], '[inputs.current_A]\nlefft = { type = "step", after = 1.0 }\n', "inputs.current_A.lefft"),
+        (["-o", "out.csv", "--inputs", "in.toml"], '[inputs.current_A]\nleft = { type = "stpe", after = 1.0 }\n', "valid choices: constant, step, ramp, table, sine"),
+    ],
+)
+def test_simulate_bad_input_writes_nothing(tmp_path, extra, inputs_text, expect, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    if inputs_text is not None:
+        (tmp_path / "in.toml").write_text(inputs_text)
+    before = sorted(os.listdir(tmp_path))
+    assert main(["simulate", str(MODELS[0]), *extra]) == 2
+    err = capsys.readouterr().err
+    assert expect in err and "Traceback" not in err
+    assert sorted(os.listdir(tmp_path)) == before
