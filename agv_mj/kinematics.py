@@ -65,16 +65,7 @@ def inverse_kinematics(spec: VehicleSpec, u, v, r) -> dict:
             steer[unit.name] = delta
         else:
             d_eff = np.zeros_like(u)
-        px, py = unit.wheel_centre_xy(0.0) if not unit.steered else (None, None)
-        if unit.steered:
-            # Wheel centre at this steering angle (vectorised over S).
-            c, s = np.cos(d_eff), np.sin(d_eff)
-            dd = unit.offset_m
-            if unit.steering.type == "A":
-                side = np.copysign(1.0, ya)
-                px, py = xa - side * dd * s, ya + side * dd * c
-            else:
-                px, py = xa + dd * c, ya + dd * s
+        px, py = unit.wheel_centre_xy(d_eff)
         c, s = np.cos(d_eff), np.sin(d_eff)
         v_long = c * (u - r * py) + s * (v + r * px)
         omega[unit.name] = v_long / unit.radius_m

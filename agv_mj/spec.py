@@ -19,6 +19,8 @@ import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from agv_mj import schema
 from agv_mj.errors import Problem, SpecError
 from agv_mj.inputs import Schedule, Signal, signal_from_table
@@ -158,18 +160,20 @@ class Unit:
     def joint_a_height_m(self) -> float:
         return self.radius_m + self.column_m
 
-    def wheel_centre_xy(self, angle_rad: float = 0.0) -> tuple[float, float]:
+    def wheel_centre_xy(self, angle_rad=0.0):
         """Joint B (wheel centre) in the body frame at steering/caster angle ``angle_rad``.
 
         Type A: offset d perpendicular to the wheel plane, outwards (thesis 2.12).
         Type B: effective offset Delta along the wheel heading (2.17).
         Caster: the wheel trails the swivel by d, behind its heading.
+        ``angle_rad`` may be an array (the result broadcasts); the angle is the
+        effective one for Type B.
         """
         x, y = self.position_m
         d = self.offset_m
         if d == 0.0:
             return (x, y)
-        c, s = math.cos(angle_rad), math.sin(angle_rad)
+        c, s = np.cos(angle_rad), np.sin(angle_rad)
         if self.kind == "caster":
             return (x - d * c, y - d * s)
         if self.steering.type == "A":
