@@ -70,3 +70,43 @@ def inverse_kinematics(spec: VehicleSpec, u, v, r) -> dict:
         v_long = c * (u - r * py) + s * (v + r * px)
         omega[unit.name] = v_long / unit.radius_m
     return {"steer_rad": steer, "omega_radps": omega}
+
+
+def path_motion(xy, speed_mps: float, *, samples: int | None = None) -> dict:
+    """Body motion that follows a planar path at constant speed, heading along it.
+
+    ``xy``: waypoints, shape ``(k, 2)`` in the ground frame (k >= 3), joined by
+    straight segments and resampled evenly by arc length. Returns
+    ``{"time_s", "u_mps", "v_mps", "r_radps", "yaw_rad"}`` arrays of shape
+    ``(samples,)`` with u = speed, v = 0 and r = speed * curvature, the
+    curvature from the turning of the path's tangent per arc length.
+    """
+    xy = np.asarray(xy, dtype=float)
+    if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) < 3:
+        raise ValueError(f"xy has shape {xy.shape}; it must be (k, 2) with k >= 3 waypoints")
+    if not speed_mps > 0:
+        raise ValueError(f"speed_mps = {speed_mps!r} must be > 0")
+    seg = np.hypot(*np.diff(xy, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    n = samples or max(3, len(xy))
+    si = np.linspace(0.0, s[-1], n)
+    x, y = np.interp(si, s, xy[:, 0]), np.interp(si, s, xy[:, 1])
+    yaw = np.unwrap(np.arctan2(np.gradient(y, si), np.gradient(x, si)))
+    kappa = np.gradient(yaw, si)
+    return {
+        "time_s": si / speed_mps,
+        "u_mps": np.full(n, float(speed_mps)),
+        "v_mps": np.zeros(n),
+        "r_radps": speed_mps * kappa,
+        "yaw_rad": yaw,
+    }
+
+
+def path_schedule(spec: VehicleSpec, xy, speed_mps: float, *, samples: int | None = None):
+    """Steering schedule (table signals) that makes ``spec`` follow a path (see :func:`path_motion`)."""
+    from agv_mj.inputs import Schedule, Signal
+
+    m = path_motion(xy, speed_mps, samples=samples)
+    ik = inverse_kinematics(spec, m["u_mps"], m["v_mps"], m["r_radps"])
+    steer = {name: Signal.table(m["time_s"], ang) for name, ang in ik["steer_rad"].items()}
+    return Schedule(duration_s=float(m["time_s"][-1]), steer_rad=steer), m

@@ -304,3 +304,18 @@ def test_every_model_runs_its_thesis_inputs_without_nan(name):
         assert np.all(np.isfinite(tr[col])), col
     assert tr["time_s"][-1] == pytest.approx(spec.inputs.duration_s)
     assert np.max(np.abs(tr["u_mps"])) > 0.01  # it moved
+
+
+def test_path_motion_of_a_circle():
+    """A circle of radius 2 m at 0.5 m/s: yaw rate 0.25 rad/s, and the IK angles of that turn."""
+    from agv_mj.kinematics import path_schedule
+
+    th = np.linspace(0.0, np.pi, 400)
+    xy = np.column_stack([2.0 * np.sin(th), 2.0 * (1 - np.cos(th))])
+    spec = load_spec(MODELS / "concic3.toml")
+    sched, m = path_schedule(spec, xy, 0.5, samples=200)
+    inner = slice(5, -5)  # one-sided differences at the ends
+    np.testing.assert_allclose(m["r_radps"][inner], 0.25, rtol=1e-3)
+    ik = inverse_kinematics(spec, 0.5, 0.0, 0.25)
+    assert sched.steer_rad["front"](m["time_s"][100]) == pytest.approx(ik["steer_rad"]["front"], rel=1e-3)
+    assert sched.duration_s == pytest.approx(2.0 * np.pi / 0.5, rel=1e-3)
