@@ -236,6 +236,10 @@ class Model:
         fr = self.free
         a = np.zeros((B, k))
         a[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], f[:, fr][..., None])[..., 0]
+        # Longitudinal ground force on each wheel: drive and rolling resistance
+        # less what spins the wheel (and rotor) up, k (a_l0 + J a).
+        a_l = a_l0 + np.einsum("bni,bi->bn", np.stack([c, s, np.zeros_like(c), Jr], axis=-1), a[:, :4])
+        fo["F_ground_long"] = fo["F_drive"] + fo["F_roll"] - self.k_spin * a_l
         return a, w, fo, F_z
 
     def loads_for(self, q, a):

@@ -5,7 +5,8 @@ A trace is a table with one row per output time. Columns (ISO 8855, SI):
 * ``time_s``; pose ``X_m``, ``Y_m``, ``yaw_rad``, ``roll_rad``;
 * body velocities at the body-frame origin ``u_mps``, ``v_mps``, ``p_radps``, ``r_radps``;
 * per unit ``<name>.slip_rad``, ``<name>.F_lat_N`` (across the wheel),
-  ``<name>.F_long_N`` (along the heading: drive minus rolling resistance),
+  ``<name>.F_long_N`` (along the heading: the ground's force on the wheel,
+  i.e. drive minus rolling resistance minus what accelerates the wheel's spin),
   ``<name>.F_z_N``, ``<name>.omega_radps`` (wheel spin), ``<name>.steer_rad``
   (steering or caster angle relative to the body), ``<name>.current_A``.
 
@@ -60,7 +61,7 @@ class Trace:
             _, w, fo, F_z = model.evaluate(Q[j : j + 1], steer, current, volt)
             per["slip_rad"][j] = fo["alpha"][0]
             per["F_lat_N"][j] = fo["F_n"][0]
-            per["F_long_N"][j] = (fo["F_drive"] + fo["F_roll"])[0]
+            per["F_long_N"][j] = fo["F_ground_long"][0]
             per["F_z_N"][j] = F_z[0]
             per["omega_radps"][j] = fo["omega"][0]
             per["steer_rad"][j] = w["psi"][0]
