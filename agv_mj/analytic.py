@@ -51,10 +51,13 @@ class Options:
 
     ``v_eps_mps``: low-speed regularisation (see :mod:`agv_mj.wheel_law`).
     ``omega_eps_radps``: regularisation of motor static friction.
+    ``check_step``: refuse an RK4 step beyond the stability limit of the
+    low-speed tyre damping (off only for motions without lateral dynamics).
     """
 
     v_eps_mps: float = wheel_law.V_EPS_MPS
     omega_eps_radps: float = 0.5
+    check_step: bool = True
 
 
 class Model:
@@ -218,21 +221,10 @@ class Model:
         f[:, 1] = Fy.sum(1) - self.m * r * u
         f[:, 2] = self.ms * GRAVITY_MPS2 * self.hs * phi - self.Cphi * phi - self.Lp * p + self.ms * self.hs * r * u
         f[:, 3] = (px * Fy - py * Fx).sum(1)
-        M = np.zeros((B, k, k))
-        M[:, 0, 0] = M[:, 1, 1] = self.m
-        M[:, 1, 2] = M[:, 2, 1] = -self.ms * self.hs
-        M[:, 2, 2] = self.Ix
-        M[:, 2, 3] = M[:, 3, 2] = -self.Ixz
-        M[:, 3, 3] = self.Iz
         if self.nc:
-            ci = np.arange(self.nc)
-            f[:, 4 + ci] = -self.d[self.caster_idx] * F_n[:, self.caster_idx]
-            M[:, 3, 4 + ci] = M[:, 4 + ci, 3] = self.I_c
-            M[:, 4 + ci, 4 + ci] = self.I_c
-        # Added spin mass: k_i J_i^T J_i with J_i = (h_x, h_y, 0, h_y q_x - h_x q_y).
+            f[:, 4 + np.arange(self.nc)] = -self.d[self.caster_idx] * F_n[:, self.caster_idx]
         Jr = s * qx - c * qy
-        Jm = np.stack([c, s, np.zeros_like(c), Jr], axis=-1) * np.sqrt(self.k_spin)[:, None]
-        M[:, :4, :4] += np.einsum("bni,bnj->bij", Jm, Jm)
+        M = self.mass_matrix(c, s, Jr)
         fr = self.free
         a = np.zeros((B, k))
         a[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], f[:, fr][..., None])[..., 0]
@@ -241,6 +233,56 @@ class Model:
         a_l = a_l0 + np.einsum("bni,bi->bn", np.stack([c, s, np.zeros_like(c), Jr], axis=-1), a[:, :4])
         fo["F_ground_long"] = fo["F_drive"] + fo["F_roll"] - self.k_spin * a_l
         return a, w, fo, F_z
+
+    def mass_matrix(self, c, s, Jr):
+        """``M`` of ``M a = f``, shape ``(B, 4 + nc, 4 + nc)``; ``c, s`` the headings, ``Jr`` the yaw lever of the spin added mass."""
+        B, k = c.shape[0], 4 + self.nc
+        M = np.zeros((B, k, k))
+        M[:, 0, 0] = M[:, 1, 1] = self.m
+        M[:, 1, 2] = M[:, 2, 1] = -self.ms * self.hs
+        M[:, 2, 2] = self.Ix
+        M[:, 2, 3] = M[:, 3, 2] = -self.Ixz
+        M[:, 3, 3] = self.Iz
+        if self.nc:
+            ci = np.arange(self.nc)
+            M[:, 3, 4 + ci] = M[:, 4 + ci, 3] = self.I_c
+            M[:, 4 + ci, 4 + ci] = self.I_c
+        # Added spin mass: k_i J_i^T J_i with J_i = (h_x, h_y, 0, h_y q_x - h_x q_y).
+        Jm = np.stack([c, s, np.zeros_like(c), Jr], axis=-1) * np.sqrt(self.k_spin)[:, None]
+        M[:, :4, :4] += np.einsum("bni,bnj->bij", Jm, Jm)
+        return M
+
+    def stiffest_rate(self) -> float:
+        """Largest decay rate [1/s] of the linearised damping at standstill.
+
+        Near rest the regularised laws are dampers: lateral ``C_alpha / eps``
+        (Coulomb casters ``k_cn F_z / eps``), rolling ``k1 F_z / eps``, motor
+        friction ``(N / R)^2 T_f / omega_eps``. With their velocity rows ``J``
+        in the free accelerations, the rate is the largest eigenvalue of
+        ``M^-1 sum c J^T J``; an explicit step needs ``dt * rate`` below ~2.8 (RK4)
+        or 2 (semi-implicit Euler).
+        """
+        q = self.initial_state(1)
+        w = self.wheels(q, np.zeros((1, self.n)))
+        c, s, px, py = w["c"][0], w["s"][0], w["px"][0], w["py"][0]
+        eps = self.opt.v_eps_mps
+        k = 4 + self.nc
+        lat = np.zeros((self.n, k))
+        lon = np.zeros((self.n, k))
+        lat[:, 0], lat[:, 1], lat[:, 3] = -s, c, s * py + c * px
+        lon[:, 0], lon[:, 1], lon[:, 3] = c, s, s * px - c * py
+        if self.nc:
+            lat[self.caster_idx, 4 + np.arange(self.nc)] = -self.d[self.caster_idx]
+        Fz = self.F_static
+        c_lat = self.C_alpha / eps + self.k_cn * Fz / eps
+        c_lon = self.k1 * Fz / eps + (self.N / self.R) ** 2 * self.T_f / self.opt.omega_eps_radps
+        C = np.einsum("n,ni,nj->ij", c_lat, lat, lat) + np.einsum("n,ni,nj->ij", c_lon, lon, lon)
+        qx = np.where(self.is_caster, self.ax, px)
+        qy = np.where(self.is_caster, self.ay, py)
+        M = self.mass_matrix(c[None], s[None], (s * qx - c * qy)[None])[0]
+        fr = self.free
+        ev = np.linalg.eigvals(np.linalg.solve(M[np.ix_(fr, fr)], C[np.ix_(fr, fr)]))
+        return float(np.max(ev.real))
 
     def loads_for(self, q, a):
         """Dynamic normal loads from the body accelerations ``a`` (``(B, n)``)."""
@@ -362,6 +404,13 @@ def integrate(
     """
     if method not in ("rk4", "rk45"):
         raise EngineError(f"method = {method!r} is not a valid choice; valid choices: rk4, rk45")
+    if not dt_s > 0:
+        raise EngineError(f"dt_s = {dt_s!r} must be > 0")
+    if method == "rk4" and model.opt.check_step:
+        try:
+            wheel_law.check_step(dt_s, model.stiffest_rate(), 2.5, "dt_s")
+        except ValueError as e:
+            raise EngineError(str(e)) from None
     B = len(inputs.schedules)
     q = model.initial_state(B) if q0 is None else np.array(q0, dtype=float).reshape(B, model.nstate)
     n_out = int(round(duration_s / output_dt_s))

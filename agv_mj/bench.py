@@ -39,3 +39,39 @@ def analytic(file: str, *, batch: int = 1024, steps: int = 200) -> dict:
     print(f"  batch of {batch:5d}:  {tb * 1e3:10.2f} ms per step = {per * 1e6:.2f} us per vehicle-step")
     print(f"  ratio single / per-vehicle-in-batch: {t1 / per:.1f}x (target >= 10x)")
     return {"single_s": t1, "batch_per_vehicle_s": per, "ratio": t1 / per}
+
+
+def mujoco_models(*, steps: int = 2000) -> dict:
+    """Per-step cost of each shipped model in MuJoCo with and without the wheel law."""
+    from pathlib import Path
+
+    import mujoco
+
+    from agv_mj import mujoco_engine
+
+    models = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.toml"))
+    out = {}
+    print(f"MuJoCo {mujoco.__version__}, {steps} steps per measurement, Python passive callback")
+    for path in models:
+        spec = load_spec(path)
+        sim = mujoco_engine.Simulator(spec)
+        m = sim.model
+
+        def run(with_law: bool) -> float:
+            d = sim.initial_data()
+            sim.set_inputs(d, spec.inputs, 0.0)
+            t0 = time.perf_counter()
+            if with_law:
+                with mujoco_engine.installed(sim.law):
+                    for _ in range(steps):
+                        mujoco.mj_step(m, d)
+            else:
+                for _ in range(steps):
+                    mujoco.mj_step(m, d)
+            return (time.perf_counter() - t0) / steps
+
+        run(False)  # warm-up
+        bare, law = run(False), run(True)
+        out[spec.name] = (bare, law)
+        print(f"  {spec.name:24s} bare {bare * 1e6:7.1f} us/step   with wheel law {law * 1e6:7.1f} us/step   ratio {law / bare:5.1f}x")
+    return out

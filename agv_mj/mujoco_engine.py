@@ -82,11 +82,14 @@ def installed(law: "WheelLaw"):
 @dataclass(frozen=True)
 class LawOptions:
     """``load``: ``prescribed`` or ``contact``; ``tau_slip_s``: slip time constant
-    (None: 2 time steps); ``v_eps_mps``: the low-speed regularisation."""
+    (None: 2 time steps); ``v_eps_mps``: the low-speed regularisation;
+    ``check_step``: refuse a time step beyond the stability limit of the
+    low-speed tyre damping (off only for motions without lateral dynamics)."""
 
     load: str = "prescribed"
     tau_slip_s: float | None = None
     v_eps_mps: float = wheel_law.V_EPS_MPS
+    check_step: bool = True
 
     def validate(self, base: str) -> None:
         if self.load not in ("prescribed", "contact"):
@@ -121,6 +124,15 @@ class WheelLaw:
         self.c_slip = k_spin / tau
         self.F_static = loads.static_loads(vspec)
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
+        if options.check_step:
+            # The same damping as the analytic model near rest (semi-implicit Euler: < 2).
+            from agv_mj.analytic import Model, Options
+
+            rate = Model(vspec, options=Options(v_eps_mps=options.v_eps_mps)).stiffest_rate()
+            try:
+                wheel_law.check_step(model.opt.timestep, rate, 1.5, "timestep_s")
+            except ValueError as e:
+                raise EngineError(str(e)) from None
         self.last = None
 
     def kinematics(self, d: mujoco.MjData) -> dict:

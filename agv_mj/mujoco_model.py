@@ -113,7 +113,7 @@ def build_spec(vspec: VehicleSpec, options: BuildOptions = BuildOptions()) -> mu
         "rk4": mujoco.mjtIntegrator.mjINT_RK4,
     }[options.integrator]
     free = options.base == "free"
-    s.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=1, contype=1, conaffinity=0, rgba=[0.8, 0.8, 0.8, 1])
+    s.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=1, contype=1, conaffinity=0, rgba=[0.8, 0.8, 0.8, 1], solref=[options.contact_timeconst_s, 1.0])
 
     chassis = s.worldbody.add_body(name="chassis", pos=[0, 0, 0])
     if free:
@@ -130,19 +130,21 @@ def build_spec(vspec: VehicleSpec, options: BuildOptions = BuildOptions()) -> mu
     m_units = sum(u.mass_kg for u in vspec.units)
     m_ch = b.mass_kg - m_units - ms
     z_s = b.roll_axis_height_m + b.sprung_cg_above_roll_axis_m
-    z_ch = (b.mass_kg * b.cg_height_m - sum(u.mass_kg * _unit_cg_height(u) for u in vspec.units) - ms * z_s) / m_ch
+    # The chassis's own centre is placed so that the whole vehicle's centre is
+    # at (0, 0, h_g) in the body frame, as the spec defines.
+    centres = [np.array([*u.wheel_centre_xy(0.0), _unit_cg_height(u)]) for u in vspec.units]
+    first = sum(u.mass_kg * c for u, c in zip(vspec.units, centres)) + ms * np.array([0.0, 0.0, z_s])
+    r_ch = (np.array([0.0, 0.0, b.mass_kg * b.cg_height_m]) - first) / m_ch
+    x_ch, y_ch, z_ch = (float(v) for v in r_ch)
     if z_ch < 0:
         raise EngineError(
             f"{vspec.source}: body.cg_height_m = {b.cg_height_m}: the main body's own centre would lie {z_ch:.3f} m below the ground "
             "once the units and the sprung mass are placed; raise cg_height_m"
         )
     # Yaw inertia left for the main body once the units (and sprung mass) are accounted.
-    unit_izz = []
-    for u in vspec.units:
-        cx, cy = u.wheel_centre_xy(0.0)
-        unit_izz.append(u.mass_kg * (cx * cx + cy * cy) + _wheel_inertia(u)[2])
+    unit_izz = [u.mass_kg * (c[0] ** 2 + c[1] ** 2) + _wheel_inertia(u)[2] for u, c in zip(vspec.units, centres)]
     izz_s = 0.5 * b.roll_inertia_kgm2 if roll else 0.0
-    izz_ch = b.yaw_inertia_kgm2 - sum(unit_izz) - izz_s
+    izz_ch = b.yaw_inertia_kgm2 - sum(unit_izz) - izz_s - m_ch * (x_ch**2 + y_ch**2)
     if izz_ch <= 0:
         raise EngineError(
             f"{vspec.source}: body.yaw_inertia_kgm2 = {b.yaw_inertia_kgm2}: the wheel units alone have {sum(unit_izz):.4g} kg m^2 "
@@ -151,10 +153,10 @@ def build_spec(vspec: VehicleSpec, options: BuildOptions = BuildOptions()) -> mu
     ixx_ch = b.roll_inertia_kgm2 if (b.roll_inertia_kgm2 > 0 and not roll) else 0.5 * izz_ch
     chassis.explicitinertial = True
     chassis.mass = m_ch
-    chassis.ipos = [0, 0, z_ch]
+    chassis.ipos = [x_ch, y_ch, z_ch]
     chassis.inertia = [ixx_ch, 0.5 * izz_ch + 1e-9, izz_ch]
     chassis.add_geom(
-        name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=[0, 0, z_ch], contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.8, 0.6]
+        name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=[x_ch, y_ch, z_ch], contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.8, 0.6]
     )
 
     if roll:
@@ -171,7 +173,7 @@ def build_spec(vspec: VehicleSpec, options: BuildOptions = BuildOptions()) -> mu
         sp.add_geom(name="sprung_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.15, 0.1, 0.05], pos=[0, 0, b.sprung_cg_above_roll_axis_m], contype=0, conaffinity=0, rgba=[0.9, 0.5, 0.2, 0.6])
 
     for u in vspec.units:
-        _add_unit(s, chassis, u, free)
+        _add_unit(s, chassis, u, free, options.contact_timeconst_s)
     return s
 
 
@@ -192,7 +194,7 @@ def _wheel_inertia(u) -> tuple[float, float, float]:
     return (izz, ib, izz)
 
 
-def _add_unit(s: mujoco.MjSpec, chassis, u, free: bool) -> None:
+def _add_unit(s: mujoco.MjSpec, chassis, u, free: bool, timeconst: float) -> None:
     ax, ay = u.position_m
     R = u.radius_m
     if u.kind == "driving":
@@ -231,7 +233,7 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, free: bool) -> None:
         spin.frictionloss = mot.static_friction_Nm * N
     wheel.add_geom(
         name=f"{u.name}_collision", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0], condim=1,
-        contype=0, conaffinity=1 if free else 0, group=3, rgba=[0, 0, 0, 0],
+        contype=0, conaffinity=1 if free else 0, group=3, rgba=[0, 0, 0, 0], solref=[timeconst, 1.0],
     )
     wheel.add_geom(
         name=f"{u.name}_visual", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[R, 0.02, 0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0],

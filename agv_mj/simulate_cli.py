@@ -68,9 +68,18 @@ def _cmd_simulate(args) -> int:
     schedule = load_inputs(args.inputs, spec) if args.inputs else None
     if args.duration is not None and not args.duration > 0:
         raise EngineError(f"--duration {args.duration}: must be > 0")
-    if args.engine != "analytic":
-        raise EngineError(f"--engine {args.engine}: not available yet; valid choices: analytic")
-    trace = simulate(spec, schedule, duration_s=args.duration, dt_s=args.dt, method=args.method, progress=ProgressBar(spec.name))
+    bar = ProgressBar(f"{spec.name} ({args.engine})")
+    if args.engine == "analytic":
+        trace = simulate(spec, schedule, duration_s=args.duration, dt_s=args.dt, method=args.method, progress=bar)
+    else:
+        from agv_mj import mujoco_engine
+        from agv_mj.mujoco_model import BuildOptions
+
+        build = BuildOptions(base=args.base, timestep_s=args.timestep)
+        law = mujoco_engine.LawOptions(load=args.load)
+        law.validate(build.base)
+        build.validate()
+        trace = mujoco_engine.simulate(spec, schedule, duration_s=args.duration, build=build, law=law, progress=bar)
     trace.write(out)
     print(f"wrote {out}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
     return 0
@@ -79,10 +88,33 @@ def _cmd_simulate(args) -> int:
 def _cmd_bench(args) -> int:
     from agv_mj import bench
 
-    if args.engine != "analytic":
-        raise EngineError(f"bench {args.engine}: not available yet; valid choices: analytic")
-    bench.analytic(args.file, batch=args.batch, steps=args.steps)
+    if args.engine == "analytic":
+        bench.analytic(args.file, batch=args.batch, steps=args.steps)
+    else:
+        bench.mujoco_models(steps=args.steps * 10)
     return 0
+
+
+def _cmd_mjcf(args) -> int:
+    from agv_mj.mujoco_model import BuildOptions, mjcf
+    from agv_mj.spec import load_spec
+
+    out = Path(args.output)
+    if out.suffix != ".xml":
+        raise SpecError([Problem(str(out), "-o", str(out), "MJCF output must end in .xml", choices=(".xml",))])
+    build = BuildOptions(base=args.base, timestep_s=args.timestep)
+    build.validate()
+    text = mjcf(load_spec(args.file), build)
+    tmp = out.with_name(out.name + ".part")
+    tmp.write_text(text)
+    tmp.replace(out)
+    print(f"wrote {out}")
+    return 0
+
+
+def _mujoco_args(p) -> None:
+    p.add_argument("--base", default="planar", choices=["planar", "free"], help="MuJoCo base joints: planar (x, y, yaw) or free")
+    p.add_argument("--timestep", type=float, default=5e-4, help="MuJoCo time step in s")
 
 
 def register(sub) -> None:
@@ -94,7 +126,15 @@ def register(sub) -> None:
     s.add_argument("--dt", type=float, default=5e-4, help="step size in s (rk4) or first trial step (rk45)")
     s.add_argument("--method", default="rk4", choices=["rk4", "rk45"], help="integrator")
     s.add_argument("-o", "--output", required=True, help="trace file (.csv or .npz)")
+    _mujoco_args(s)
+    s.add_argument("--load", default="prescribed", choices=["prescribed", "contact"], help="MuJoCo normal loads: the spec's load model, or contact forces (needs --base free)")
     s.set_defaults(func=_cmd_simulate)
+
+    x = sub.add_parser("mjcf", help="write the generated MuJoCo model as MJCF")
+    x.add_argument("file", help="vehicle TOML file")
+    x.add_argument("-o", "--output", required=True, help="MJCF file (.xml)")
+    _mujoco_args(x)
+    x.set_defaults(func=_cmd_mjcf)
 
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
     b.add_argument("engine", choices=["analytic", "mujoco"])

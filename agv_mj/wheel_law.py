@@ -67,3 +67,15 @@ def motor_force(current, omega, radius, K_T, N, D, T_f, eps_omega):
 def voltage_to_current(voltage, omega, N, k_e, resistance):
     """Armature current of a voltage-driven motor, inductance neglected: ``(V - k_e N omega) / R_a``."""
     return (voltage - k_e * N * omega) / resistance
+
+
+def check_step(dt_s, rate, limit, what):
+    """Raise ``ValueError`` when ``dt_s * rate`` exceeds ``limit`` (message says the fix).
+
+    ``rate``: :meth:`agv_mj.analytic.Model.stiffest_rate`.
+    """
+    if dt_s * rate > limit:
+        raise ValueError(
+            f"{what} = {dt_s:g} s is too long for this vehicle's low-speed damping (rate {rate:.0f} 1/s; "
+            f"stable below {limit / rate:.3g} s): use a shorter step, a larger v_eps_mps, or the adaptive rk45"
+        )

@@ -84,7 +84,8 @@ def test_straight_line_start_matches_first_order_closed_form():
     tau, u_inf = m_eff / c, F0 / c
     sched = Schedule(current_A={"left": Signal.constant(I), "right": Signal.constant(I)})
     # Tiny regularisation so sat() is the sign function the closed form assumes.
-    tr = run(spec, sched, 1.0, dt_s=1e-3, options=Options(v_eps_mps=1e-7, omega_eps_radps=1e-7))
+    # (A symmetric straight start has no lateral dynamics: the step check is waived.)
+    tr = run(spec, sched, 1.0, dt_s=1e-3, options=Options(v_eps_mps=1e-7, omega_eps_radps=1e-7, check_step=False))
     t = tr["time_s"]
     expected = u_inf * (1 - np.exp(-t / tau))
     # The only deviation: during the first RK4 stage u = 0, where sat() (and so
@@ -117,12 +118,14 @@ def test_steady_cornering_matches_linear_bicycle_model():
     doc = vehicle(units, mass=60.0, load={"model": "static"})
     doc["body"]["yaw_inertia_kgm2"] = 10.0
     spec = parse_spec(doc)
-    model = Model(spec)
+    # It starts at speed, where the tyre damper is C/u, far from the standstill
+    # stability limit that check_step guards.
+    model = Model(spec, options=Options(check_step=False))
     delta, I = 0.01, 4.0
     sched = Schedule(current_A={"rl": Signal.constant(I), "rr": Signal.constant(I)}, steer_rad={"fl": Signal.constant(delta), "fr": Signal.constant(delta)})
     q0 = model.initial_state(1)
     q0[0, IU] = 1.7  # start near the speed where drive balances motor damping
-    t, Q = integrate(model, InputArrays(model, [sched]), 2.0, dt_s=5e-4, q0=q0)
+    t, Q = integrate(model, InputArrays(model, [sched]), 2.0, dt_s=4e-4, q0=q0)
     u, r = Q[-1, 0, IU], Q[-1, 0, IR]
     assert abs(Q[-1, 0, IU] - Q[-11, 0, IU]) < 1e-3  # quasi-steady: u drifts slowly, r follows fast
     L = a + b
@@ -230,7 +233,7 @@ def test_steady_roll_angle_leans_out_of_the_turn():
     ms, hs, Cphi = 30.0, 0.25, 1500.0
     spec = roll_vehicle(ms)
     sched = Schedule(current_A={"rl": Signal.constant(3.0), "rr": Signal.constant(3.0)}, steer_rad={"front": Signal.constant(0.2)})
-    tr = run(spec, sched, 5.0, dt_s=1e-3)
+    tr = run(spec, sched, 5.0, dt_s=5e-4)
     u, v, r = tr["u_mps"][-1], tr["v_mps"][-1], tr["r_radps"][-1]
     assert r > 0  # left turn
     a_y = r * u  # steady: v' = 0
@@ -285,7 +288,7 @@ def test_inverse_kinematics_then_forward_keeps_slip_small():
         current_A={"front": Signal.constant(3.0), "rear": Signal.constant(3.0)},
         steer_rad={k: Signal.constant(float(v)) for k, v in ik["steer_rad"].items()},
     )
-    tr = run(spec, sched, 3.0, dt_s=1e-3)
+    tr = run(spec, sched, 3.0, dt_s=4e-4)
     u, r = tr["u_mps"][-1], tr["r_radps"][-1]
     assert u > 0.05
     assert r / u == pytest.approx(ratio, rel=0.03)
@@ -319,3 +322,11 @@ def test_path_motion_of_a_circle():
     ik = inverse_kinematics(spec, 0.5, 0.0, 0.25)
     assert sched.steer_rad["front"](m["time_s"][100]) == pytest.approx(ik["steer_rad"]["front"], rel=1e-3)
     assert sched.duration_s == pytest.approx(2.0 * np.pi / 0.5, rel=1e-3)
+
+
+def test_too_long_rk4_step_is_refused_with_the_fix():
+    from agv_mj.errors import EngineError
+
+    spec = load_spec(MODELS / "concic3.toml")
+    with pytest.raises(EngineError, match="dt_s = 0.005 s is too long.*rk45"):
+        run(spec, None, 0.1, dt_s=5e-3)
