@@ -39,8 +39,8 @@ class Field:
     """A scalar or small fixed-shape value.
 
     ``type`` is one of ``number``, ``integer``, ``string``, ``enum``, ``vec2``
-    (two numbers), ``range`` (two increasing numbers), ``numbers`` (a
-    non-empty list of numbers).
+    (two numbers), ``range`` (two increasing numbers), ``numbers`` / ``strings``
+    (a non-empty list of numbers / strings).
     """
 
     type: str
@@ -473,6 +473,11 @@ def _validate_field(f: Field, v: Any, path, file, problems) -> Any:
             problems.append(Problem(file, where, v, "must be [min, max] with min < max"))
             return None
         return (float(v[0]), float(v[1])) if ok else None
+    if f.type == "strings":
+        if not (isinstance(v, list) and v and all(isinstance(x, str) and x for x in v)):
+            problems.append(Problem(file, where, v, "must be a non-empty list of strings"))
+            return None
+        return tuple(v)
     if f.type == "numbers":
         if not (isinstance(v, list) and v and all(_is_number(x) for x in v)):
             problems.append(Problem(file, where, v, "must be a non-empty list of numbers"))
@@ -581,6 +586,8 @@ def _field_schema(f: Field) -> dict:
         s.update(type="array", items={"type": "number", **num}, minItems=2, maxItems=2)
     elif f.type == "numbers":
         s.update(type="array", items={"type": "number"}, minItems=1)
+    elif f.type == "strings":
+        s.update(type="array", items={"type": "string", "minLength": 1}, minItems=1)
     if f.default is not _MISSING and f.default is not None:
         s["default"] = list(f.default) if isinstance(f.default, tuple) else f.default
     return s

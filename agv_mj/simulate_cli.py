@@ -112,6 +112,45 @@ def _cmd_mjcf(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from agv_mj.case import load_case
+    from agv_mj.compare import compare, convergence, format_convergence, format_report
+
+    for opt, suffixes in ((args.save, (".rrd",)), (args.plot, (".png", ".svg", ".pdf"))):
+        if opt and Path(opt).suffix not in suffixes:
+            raise SpecError([Problem(str(opt), "", str(opt), "output suffix is not supported", choices=suffixes)])
+    case = load_case(args.case)
+    result = compare(case)
+    print(format_report(result))
+    if args.save or args.spawn or args.connect is not None:
+        from agv_mj import rerun_log
+
+        bp = rerun_log.blueprint(case.spec, rerun_log.signal_names(case.spec))
+        rerun_log.open_recording(case.name, save=args.save, spawn=args.spawn, connect=args.connect, blueprint=bp)
+        rerun_log.log_comparison(result)
+        rerun_log.close_recording()
+        if args.save:
+            print(f"wrote {args.save}")
+    if args.plot:
+        from agv_mj.plot import plot_comparison
+
+        print(f"wrote {plot_comparison(result, args.plot)}")
+    if args.converge:
+        rows = convergence(case)
+        print()
+        print("convergence: analytic at its case step against MuJoCo as the step (and the slip time constant) is refined")
+        print(format_convergence(rows))
+        if args.plot:
+            from agv_mj.plot import plot_convergence
+
+            p = Path(args.plot)
+            print(f"wrote {plot_convergence(rows, p.with_name(p.stem + '_convergence' + p.suffix))}")
+    return 0 if result.ok else EXIT_TOLERANCE
+
+
+EXIT_TOLERANCE = 1
+
+
 def _mujoco_args(p) -> None:
     p.add_argument("--base", default="planar", choices=["planar", "free"], help="MuJoCo base joints: planar (x, y, yaw) or free")
     p.add_argument("--timestep", type=float, default=5e-4, help="MuJoCo time step in s")
@@ -135,6 +174,15 @@ def register(sub) -> None:
     x.add_argument("-o", "--output", required=True, help="MJCF file (.xml)")
     _mujoco_args(x)
     x.set_defaults(func=_cmd_mjcf)
+
+    c = sub.add_parser("compare", help="run a case on both engines; errors, checks, Rerun recording, plot")
+    c.add_argument("case", help="comparison case TOML (compare/*.toml)")
+    c.add_argument("--save", metavar="OUT.rrd", help="write a Rerun recording (no viewer needed)")
+    c.add_argument("--spawn", action="store_true", help="open a Rerun viewer and stream to it")
+    c.add_argument("--connect", nargs="?", const="", metavar="URL", help="stream to a running Rerun viewer (default URL if none)")
+    c.add_argument("--plot", metavar="OUT.png", help="write a static figure of the key signals")
+    c.add_argument("--converge", action="store_true", help="also refine MuJoCo's time step and print the error table")
+    c.set_defaults(func=_cmd_compare)
 
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
     b.add_argument("engine", choices=["analytic", "mujoco"])

@@ -1,0 +1,169 @@
+"""The comparer: metrics, checks, Rerun recording, plot, parity helper and plugin, bad cases."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agv_mj.case import load_case
+from agv_mj.cli import main
+from agv_mj.compare import run_check
+from agv_mj.errors import SpecError
+from agv_mj.testing import ParityError, assert_parity
+from agv_mj.trace import Trace
+
+ROOT = Path(__file__).parent.parent
+MODEL = (ROOT / "models" / "concic2.toml").as_posix()
+
+
+def small_case(tmp_path, *, tol="max_abs = 1.0", extra=""):
+    p = tmp_path / "small.toml"
+    p.write_text(
+        f"""
+[case]
+name = "small"
+model = "{MODEL}"
+duration_s = 0.3
+dof = 3
+
+[[signals]]
+name = "u_mps"
+{tol}
+
+[[signals]]
+name = "left.omega_radps"
+max_abs = 1.0
+{extra}
+"""
+    )
+    return p
+
+
+def test_tolerance_failure_names_signal_time_and_error(tmp_path):
+    case = small_case(tmp_path, tol="max_abs = 1e-12")
+    with pytest.raises(ParityError) as e:
+        assert_parity(case)
+    msg = str(e.value)
+    assert "u_mps: max error" in msg and "at t = " in msg and "exceeds abs 1e-12" in msg
+
+
+def test_compare_cli_exit_codes_and_outputs(tmp_path, capsys):
+    ok = small_case(tmp_path)
+    rrd, png = tmp_path / "out.rrd", tmp_path / "out.png"
+    assert main(["compare", str(ok), "--save", str(rrd), "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "u_mps" in out and "PASS" in out
+    assert png.stat().st_size > 10_000
+    # The recording reads back with the entities and one row per sample.
+    import rerun as rr
+
+    store = rr.chunk.RrdReader(rrd).store()
+    rows: dict[str, int] = {}
+    for chunk in store.stream():
+        if not chunk.is_static:
+            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    n = 31  # 0.3 s at 0.01 s
+    for path in ("/world/analytic/chassis", "/world/mujoco/chassis", "/world/mujoco/forces", "/signals/u_mps/analytic", "/signals/u_mps/mujoco", "/errors/u_mps", "/signals/left.slip_rad/mujoco"):
+        assert rows.get(path) == n, path
+    assert rr.chunk.RrdReader(rrd).blueprints(), "a default blueprint is stored"
+    bad = small_case(tmp_path, tol="max_abs = 1e-12")
+    assert main(["compare", str(bad)]) == 1
+
+
+def test_rrd_verifies_with_the_rerun_cli(tmp_path):
+    rrd = tmp_path / "v.rrd"
+    assert main(["compare", str(small_case(tmp_path)), "--save", str(rrd)]) == 0
+    rerun = Path(sys.executable).parent / "rerun"
+    r = subprocess.run([str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize(
+    "edit,expect",
+    [
+        (lambda s: s.replace('name = "u_mps"', 'name = "u_mpss"'), "did you mean 'u_mps'"),
+        (lambda s: s.replace("max_abs = 1.0\n\n[[signals]]", "\n[[signals]]", 1), "needs at least one tolerance"),
+        (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "grows"\nsignals = ["u_mps"]\nholds = "no"\n', "checks[0].reason"),
+        (lambda s: s.replace("duration_s = 0.3", "duration_s = 0.3\ndurration = 1"), "did you mean 'duration_s'"),
+        (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "bigger"\nsignals = ["u_mps"]\n', "valid choices: near_zero, settles, decays, grows, larger"),
+    ],
+)
+def test_bad_case_one_line_per_problem_nothing_written(tmp_path, capsys, edit, expect):
+    p = small_case(tmp_path)
+    p.write_text(edit(p.read_text()))
+    rrd, png = tmp_path / "o.rrd", tmp_path / "o.png"
+    before = sorted(os.listdir(tmp_path))
+    assert main(["compare", str(p), "--save", str(rrd), "--plot", str(png)]) == 2
+    err = capsys.readouterr().err
+    assert expect in err and "Traceback" not in err
+    assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_load_case_reports_every_problem(tmp_path):
+    p = small_case(tmp_path)
+    p.write_text(p.read_text().replace('name = "u_mps"', 'name = "nope"').replace('name = "left.omega_radps"', 'name = "nope2"'))
+    with pytest.raises(SpecError) as e:
+        load_case(p)
+    assert len(e.value.problems) == 2
+
+
+def _trace(t, **cols):
+    return Trace({"time_s": t, **cols}, ())
+
+
+@pytest.mark.parametrize(
+    "kind,y,tol,expected",
+    [
+        ("near_zero", lambda t: 1e-4 * np.sin(t), 1e-3, True),
+        ("near_zero", lambda t: 1e-2 * np.sin(t), 1e-3, False),
+        ("settles", lambda t: 1 - np.exp(-5 * t), 1e-3, True),
+        ("settles", lambda t: t, 1e-3, False),
+        ("decays", lambda t: np.exp(-3 * t), 0.01, True),
+        ("decays", lambda t: 0.5 + 0 * t, 0.01, False),
+        ("grows", lambda t: 0.1 + t, 1.0, True),
+        ("grows", lambda t: np.exp(-t), 1.0, False),
+    ],
+)
+def test_check_kinds_on_known_signals(kind, y, tol, expected):
+    t = np.linspace(0, 5, 501)
+    tr = _trace(t, s=y(t))
+    c = {"claim": "c", "kind": kind, "signals": ("s",), "t_start_s": 0.0, "tol": tol, "holds": "yes", "reason": ""}
+    assert run_check(c, tr, "analytic").passed is expected
+
+
+def test_check_larger():
+    t = np.linspace(0, 1, 11)
+    tr = _trace(t, a=2 * t, b=t, c=-1.5 * t)
+    c = {"claim": "c", "kind": "larger", "signals": ("a", "b", "c"), "t_start_s": 0.0, "tol": 0.0, "holds": "yes", "reason": ""}
+    assert run_check(c, tr, "analytic").passed
+    c["signals"] = ("b", "a")
+    assert not run_check(c, tr, "analytic").passed
+
+
+def test_pytest_plugin_collects_user_cases(tmp_path):
+    small_case(tmp_path)
+    (tmp_path / "not_a_case.toml").write_text('name = "x"\n')
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "1 passed" in r.stdout
+    small_case(tmp_path, tol="max_abs = 1e-12")
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 1
+    assert "u_mps: max error" in r.stdout
+
+
+def test_convergence_error_shrinks_with_the_step(tmp_path):
+    """MuJoCo's longitudinal error (slip law tau = 2 dt, semi-implicit Euler) falls ~linearly with dt."""
+    from agv_mj.compare import convergence
+
+    p = small_case(tmp_path)
+    p.write_text(p.read_text().replace("duration_s = 0.3", "duration_s = 1.0"))
+    rows = convergence(load_case(p), timesteps=(1e-3, 5e-4, 2.5e-4), signals=("u_mps",))
+    e = [r["u_mps_rms"] for r in rows]
+    assert e[0] > e[1] > e[2]
+    assert e[0] / e[2] > 2.5
