@@ -52,6 +52,7 @@ def _add_later_commands(sub) -> None:
     from agv_mj import simulate_cli
 
     simulate_cli.register(sub)
+    simulate_cli.register_import(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -314,6 +314,9 @@ class Simulator:
         for i, u in enumerate(self.spec.units):
             for c in UNIT_COLUMNS:
                 cols[f"{u.name}.{c}"] = np.array([r[c][i] for r in rows])
+        # Angles continuous in time, like the analytic engine's integrated states.
+        for c in ["yaw_rad"] + [f"{u.name}.steer_rad" for u in self.spec.units]:
+            cols[c] = np.unwrap(cols[c])
         return Trace(cols, tuple(u.name for u in self.spec.units), engine="mujoco")
 
 

@@ -218,7 +218,8 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, free: bool, timeconst: float) -> Non
             j.range = [lo, hi]
         parent.add_site(name=f"{u.name}_A", pos=[0, 0, 0])
         centre = off
-        parent.add_geom(name=f"{u.name}_column", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *off.tolist()], size=[0.008, 0, 0], contype=0, conaffinity=0, rgba=[0.3, 0.3, 0.3, 1])
+        if np.linalg.norm(off) > 1e-6:
+            parent.add_geom(name=f"{u.name}_column", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *off.tolist()], size=[0.008, 0, 0], contype=0, conaffinity=0, rgba=[0.3, 0.3, 0.3, 1])
     wheel = parent.add_body(name=f"{u.name}_wheel", pos=list(map(float, centre)))
     wheel.explicitinertial = True
     wheel.mass = max(u.mass_kg - (0 if u.kind == "driving" else MIN_MASS_KG), MIN_MASS_KG)

@@ -190,3 +190,33 @@ def register(sub) -> None:
     b.add_argument("--batch", type=int, default=1024)
     b.add_argument("--steps", type=int, default=200)
     b.set_defaults(func=_cmd_bench)
+
+
+def _cmd_import_urdf(args) -> int:
+    from agv_mj.spec import parse_spec
+    from agv_mj.urdf_import import import_urdf, to_toml
+
+    out = Path(args.output)
+    if out.suffix != ".toml":
+        raise SpecError([Problem(str(out), "-o", str(out), "the vehicle file must end in .toml", choices=(".toml",))])
+    imp = import_urdf(args.urdf, args.overlay)
+    # The result must itself be a valid vehicle file before anything is written.
+    parse_spec(imp.doc, file=f"{out} (imported from {args.urdf})")
+    header = f"Imported from {args.urdf} by agv-mj import-urdf" + (f" with overlay {args.overlay}" if args.overlay else "") + ".\nAssumptions:\n" + "\n".join(f"- {a}" for a in imp.assumptions)
+    text = to_toml(imp.doc, header)
+    tmp = out.with_name(out.name + ".part")
+    tmp.write_text(text)
+    tmp.replace(out)
+    print("assumptions:")
+    for a in imp.assumptions:
+        print(f"  - {a}")
+    print(f"wrote {out}: {len(imp.doc['units'])} units")
+    return 0
+
+
+def register_import(sub) -> None:
+    i = sub.add_parser("import-urdf", help="build a vehicle file from a URDF (yourdfpy, no meshes)")
+    i.add_argument("urdf", help="robot URDF")
+    i.add_argument("-o", "--output", required=True, help="vehicle TOML to write")
+    i.add_argument("--overlay", help="TOML with what URDF lacks: [defaults], [units.<joint>], [vehicle], [load], [inputs]")
+    i.set_defaults(func=_cmd_import_urdf)

@@ -22,7 +22,7 @@ def problems_of(doc) -> list[str]:
 
 
 def test_models_load():
-    assert len(MODELS) == 4
+    assert {"concic3", "concic2", "four_ds", "six_wheel_agv"} <= {p.stem for p in MODELS}
     for path in MODELS:
         spec = load_spec(path)
         assert spec.units, path
