@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from agv_mj.analytic import InputArrays, Model, rk4_step
+from agv_mj.inputs import Schedule
 from agv_mj.spec import load_spec
 
 
@@ -24,10 +25,7 @@ def analytic(file: str, *, batch: int = 1024, steps: int = 200) -> dict:
     """Cost of one RK4 step for 1 vehicle and per vehicle-step in a batch."""
     spec = load_spec(file)
     model = Model(spec)
-    sched = spec.inputs
-    from agv_mj.inputs import Schedule
-
-    sched = sched or Schedule()
+    sched = spec.inputs or Schedule()
     one = InputArrays(model, [sched])
     many = InputArrays(model, [sched] * batch)
     _time_steps(model, one, model.initial_state(1), 5)  # warm-up
@@ -42,36 +40,103 @@ def analytic(file: str, *, batch: int = 1024, steps: int = 200) -> dict:
 
 
 def mujoco_models(*, steps: int = 2000) -> dict:
-    """Per-step cost of each shipped model in MuJoCo with and without the wheel law."""
+    """Per-step cost of each shipped thesis model: bare, Python wheel law, native plugin."""
     from pathlib import Path
 
     import mujoco
 
     from agv_mj import mujoco_engine
 
-    models = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.toml"))
+    from agv_mj.errors import EngineError
+    from agv_mj.mujoco_model import BuildOptions
+
+    models = [p for p in sorted((Path(__file__).resolve().parent.parent / "models").glob("*.toml"))]
     out = {}
-    print(f"MuJoCo {mujoco.__version__}, {steps} steps per measurement, Python passive callback")
-    for path in models:
+    print(f"MuJoCo {mujoco.__version__}, {steps} steps per measurement, one run")
+    for path, base in [(p, b) for b in ("planar", "free") for p in models]:
         spec = load_spec(path)
-        sim = mujoco_engine.Simulator(spec)
-        m = sim.model
+        for dt in (5e-4, 2.5e-4, 1.25e-4):  # the longest stable step (see check_step)
+            try:
+                build = BuildOptions(base=base, timestep_s=dt)
+                law = mujoco_engine.LawOptions(load="contact" if base == "free" else "prescribed")
+                bare_sim = mujoco_engine.Simulator(spec, build=build, law=law, force_law="python")
+                plug_sim = mujoco_engine.Simulator(spec, build=build, law=law, force_law="plugin")
+                break
+            except EngineError:
+                continue
 
-        def run(with_law: bool) -> float:
+        def run(sim, law: bool) -> float:
             d = sim.initial_data()
-            sim.set_inputs(d, spec.inputs, 0.0)
-            t0 = time.perf_counter()
-            if with_law:
-                with mujoco_engine.installed(sim.law):
-                    for _ in range(steps):
-                        mujoco.mj_step(m, d)
-            else:
+            sim.set_inputs(d, spec.inputs or Schedule(), 0.0)
+            ctx = sim.stepping() if law else __import__("contextlib").nullcontext()
+            with ctx:
+                t0 = time.perf_counter()
                 for _ in range(steps):
-                    mujoco.mj_step(m, d)
-            return (time.perf_counter() - t0) / steps
+                    mujoco.mj_step(sim.model, d)
+                return (time.perf_counter() - t0) / steps
 
-        run(False)  # warm-up
-        bare, law = run(False), run(True)
-        out[spec.name] = (bare, law)
-        print(f"  {spec.name:24s} bare {bare * 1e6:7.1f} us/step   with wheel law {law * 1e6:7.1f} us/step   ratio {law / bare:5.1f}x")
+        run(bare_sim, False)  # warm-up
+        # Best of three: the machine is shared and a step is a few microseconds.
+        bare = min(run(bare_sim, False) for _ in range(3))
+        py = min(run(bare_sim, True) for _ in range(3))
+        pl = min(run(plug_sim, True) for _ in range(3))
+        out[(spec.name, base)] = (bare, py, pl)
+        print(
+            f"  {spec.name:20s} {base:6s} dt {dt:.2g}  bare {bare * 1e6:6.1f} us/step  python law {py * 1e6:6.1f} ({py / bare:5.2f}x)  "
+            f"plugin {pl * 1e6:7.1f} ({pl / bare:5.2f}x bare, {py / pl:5.1f}x faster than python)"
+        )
     return out
+
+
+def rollout_threads(*, file: str | None = None, nbatch: int = 64, nstep: int = 2000) -> float:
+    """Rollout throughput of the plugin model on 2 threads over 1 thread."""
+    from pathlib import Path
+
+    import mujoco
+    from mujoco import rollout
+
+    from agv_mj import mujoco_engine
+
+    path = file or str(Path(__file__).resolve().parent.parent / "models" / "concic3.toml")
+    spec = load_spec(path)
+    sim = mujoco_engine.Simulator(spec, force_law="plugin")
+    m = sim.model
+    d = sim.initial_data()
+    sk = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.zeros(mujoco.mj_stateSize(m, sk))
+    mujoco.mj_getState(m, d, x0, sk)
+    sim.set_inputs(d, spec.inputs, 1.0)
+    ctrl = np.tile(d.ctrl, (nbatch, nstep, 1))
+    x0 = np.tile(x0, (nbatch, 1))
+    times = {}
+    for nthread in (1, 2):
+        datas = [mujoco.MjData(m) for _ in range(nthread)]
+        rollout.rollout(m, datas, x0, ctrl[:, :50])  # warm-up
+        t0 = time.perf_counter()
+        rollout.rollout(m, datas, x0, ctrl)
+        times[nthread] = time.perf_counter() - t0
+    ratio = times[1] / times[2]
+    print(f"rollout {spec.name}, plugin law, {nbatch} x {nstep} steps: 1 thread {times[1]:.2f} s, 2 threads {times[2]:.2f} s, throughput ratio {ratio:.2f} (target >= 1.8)")
+    return ratio
+
+
+def comparer() -> dict:
+    """Wall time of the comparer's MuJoCo half on the thesis cases, Python callback vs plugin."""
+    from pathlib import Path
+
+    from agv_mj import mujoco_engine
+    from agv_mj.case import load_case
+    from agv_mj.mujoco_model import BuildOptions
+
+    cases = sorted((Path(__file__).resolve().parent.parent / "compare").glob("concic*.toml"))
+    tot = {"python": 0.0, "plugin": 0.0}
+    for p in cases:
+        c = load_case(p)
+        build = BuildOptions(base=c.mujoco["base"], timestep_s=c.mujoco["timestep_s"])
+        law = mujoco_engine.LawOptions(load=c.mujoco["load"])
+        for fl in ("python", "plugin"):
+            t0 = time.perf_counter()
+            mujoco_engine.simulate(c.spec, c.schedule, duration_s=c.duration_s, build=build, law=law, force_law=fl)
+            tot[fl] += time.perf_counter() - t0
+    print(f"comparer, MuJoCo half of {len(cases)} thesis cases: python callback {tot['python']:.2f} s, plugin {tot['plugin']:.2f} s ({tot['python'] / tot['plugin']:.1f}x)")
+    return tot

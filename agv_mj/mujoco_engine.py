@@ -45,7 +45,7 @@ import numpy as np
 from agv_mj import loads, wheel_law
 from agv_mj.errors import EngineError
 from agv_mj.inputs import Schedule
-from agv_mj.mujoco_model import BuildOptions, build_spec, check_wheels_touch, voltage_drive
+from agv_mj.mujoco_model import PLUGIN_INSTANCE, BuildOptions, add_wheel_law_plugin, build_spec, check_wheels_touch, voltage_drive
 from agv_mj.spec import VehicleSpec
 
 _REGISTRY: dict[int, "WheelLaw"] = {}
@@ -100,8 +100,35 @@ class LawOptions:
             raise EngineError(f"tau_slip_s = {self.tau_slip_s!r} must be > 0")
 
 
+def law_parameters(vspec: VehicleSpec, timestep_s: float, options: "LawOptions") -> dict:
+    """Per-wheel constants of the law, arrays ``(n,)`` in spec order.
+
+    One source for the Python reference and the native plugin's attributes.
+    ``c_slip = (I_B + J N^2) / (R^2 tau_slip)``: the armature is the generator's.
+    """
+    us = vspec.units
+    R = np.array([u.radius_m for u in us])
+    armature = np.array([u.motor.rotor_inertia_kgm2 * u.motor.gear_ratio**2 if u.motor else 0.0 for u in us])
+    k_spin = (np.array([u.spin_inertia_kgm2 for u in us]) + armature) / R**2
+    tau = options.tau_slip_s or 2.0 * timestep_s
+    return {
+        "radius": R,
+        "cornering": np.array([u.cornering_stiffness_N_per_rad if u.kind != "caster" else (u.side_friction.cornering_stiffness_N_per_rad or 0.0) for u in us], dtype=float),
+        "k_cn": np.array([(u.side_friction.k_cn or 0.0) if u.kind == "caster" else 0.0 for u in us], dtype=float),
+        "k1": np.array([u.rolling_resistance.k1 for u in us]),
+        "k2": np.array([u.rolling_resistance.k2_s_per_m for u in us]),
+        "c_slip": k_spin / tau,
+        "fz": loads.static_loads(vspec),
+    }
+
+
 class WheelLaw:
-    """The wheel force law for one compiled model (arrays over the n units, spec order)."""
+    """The wheel force law for one compiled model (arrays over the n units, spec order).
+
+    The Python reference of the native plugin (``agv_mj/plugin/wheel_law.c``):
+    same constants (:func:`law_parameters`), same velocity evaluation
+    (``mj_objectVelocity`` at the wheel centre), same order of operations.
+    """
 
     def __init__(self, vspec: VehicleSpec, model: mujoco.MjModel, options: LawOptions = LawOptions()):
         self.spec, self.model, self.opt = vspec, model, options
@@ -111,18 +138,11 @@ class WheelLaw:
         self.wheel_body = np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{u.name}_wheel") for u in us])
         self.geom = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{u.name}_collision") for u in us])
         self.spin_dof = np.array([model.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_spin")] for u in us])
-        self.R = np.array([u.radius_m for u in us])
         self.is_caster = np.array([u.kind == "caster" for u in us])
-        self.C_alpha = np.array(
-            [u.cornering_stiffness_N_per_rad if u.kind != "caster" else (u.side_friction.cornering_stiffness_N_per_rad or 0.0) for u in us], dtype=float
-        )
-        self.k_cn = np.array([u.side_friction.k_cn or 0.0 if u.kind == "caster" else 0.0 for u in us], dtype=float)
-        self.k1 = np.array([u.rolling_resistance.k1 for u in us])
-        self.k2 = np.array([u.rolling_resistance.k2_s_per_m for u in us])
-        k_spin = (np.array([u.spin_inertia_kgm2 for u in us]) + model.dof_armature[self.spin_dof]) / self.R**2
-        tau = options.tau_slip_s or 2.0 * model.opt.timestep
-        self.c_slip = k_spin / tau
-        self.F_static = loads.static_loads(vspec)
+        p = law_parameters(vspec, model.opt.timestep, options)
+        self.params = p
+        self.R, self.C_alpha, self.k_cn, self.k1, self.k2, self.c_slip = p["radius"], p["cornering"], p["k_cn"], p["k1"], p["k2"], p["c_slip"]
+        self.F_static = p["fz"]
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
         if options.check_step:
             # The same damping as the analytic model near rest (semi-implicit Euler: < 2).
@@ -145,10 +165,11 @@ class WheelLaw:
         h /= np.linalg.norm(h, axis=1, keepdims=True)
         nvec = np.stack([-h[:, 1], h[:, 0], np.zeros(self.n)], axis=1)
         c = xpos - self.R[:, None] * np.array([0.0, 0.0, 1.0])
-        root = d.subtree_com[m.body_rootid[b]]
-        w, vlin = d.cvel[b, :3], d.cvel[b, 3:]
-        vB = vlin + np.cross(w, xpos - root)
-        vC = vlin + np.cross(w, c - root)
+        vel = np.zeros((self.n, 6))
+        for i in range(self.n):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, int(b[i]), vel[i], 0)
+        w, vB = vel[:, :3], vel[:, 3:]
+        vC = vB + np.cross(w, c - xpos)
         return dict(
             axis=axis,
             h=h,
@@ -176,10 +197,8 @@ class WheelLaw:
         f = self.forces(d)
         F = f["F_long"][:, None] * f["h"] + f["F_lat"][:, None] * f["n"]
         T = (f["F_roll"] * self.R)[:, None] * f["axis"]
-        zero = np.zeros(3)
         for i in range(self.n):
-            mujoco.mj_applyFT(m, d, F[i], zero, f["c"][i], int(self.wheel_body[i]), d.qfrc_passive)
-            mujoco.mj_applyFT(m, d, zero, T[i], f["c"][i], int(self.wheel_body[i]), d.qfrc_passive)
+            mujoco.mj_applyFT(m, d, F[i], T[i], f["c"][i], int(self.wheel_body[i]), d.qfrc_passive)
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""
@@ -198,18 +217,39 @@ class WheelLaw:
         self.F_z = Fz
 
 
-class Simulator:
-    """A spec compiled for MuJoCo, with its wheel law and input mapping."""
+FORCE_LAWS = ("plugin", "python")
 
-    def __init__(self, vspec: VehicleSpec, *, build: BuildOptions = BuildOptions(), law: LawOptions = LawOptions(), voltage_units=()):
+
+class Simulator:
+    """A spec compiled for MuJoCo, with its wheel law and input mapping.
+
+    ``force_law``: ``plugin`` (the native ``agv_mj.wheel_law``, per model, no
+    global callback) or ``python`` (the reference :class:`WheelLaw` as
+    ``mjcb_passive``). Both compute the same law; the twin tests hold them equal.
+    """
+
+    def __init__(self, vspec: VehicleSpec, *, build: BuildOptions = BuildOptions(), law: LawOptions = LawOptions(), voltage_units=(), force_law: str = "plugin"):
+        if force_law not in FORCE_LAWS:
+            raise EngineError(f"force_law = {force_law!r} is not a valid choice; valid choices: {', '.join(FORCE_LAWS)}")
         law.validate(build.base)
         mspec = build_spec(vspec, build)
         if voltage_units:
             voltage_drive(mspec, vspec, voltage_units)
+        self.force_law = force_law
+        if force_law == "plugin":
+            from agv_mj import plugin
+
+            plugin.load()
+            add_wheel_law_plugin(mspec, vspec, law_parameters(vspec, build.timestep_s, law), load=law.load, v_eps_mps=law.v_eps_mps)
         self.model = mspec.compile()
         check_wheels_touch(self.model, vspec)
         self.spec, self.build = vspec, build
         self.law = WheelLaw(vspec, self.model, law)
+        self.plugin_state = None
+        if force_law == "plugin":
+            pid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_PLUGIN, PLUGIN_INSTANCE)
+            adr = self.model.plugin_stateadr[pid]
+            self.plugin_state = slice(adr, adr + self.law.n)
         m = self.model
         act = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
         self.drive_act = {u.name: act(f"{u.name}_drive") for u in vspec.units if u.driven}
@@ -239,8 +279,19 @@ class Simulator:
             sig = schedule.steer_rad.get(name)
             d.ctrl[a] = float(sig(t)) if sig is not None else 0.0
 
+    def stepping(self):
+        """Context for stepping: the Python callback installed, or nothing for the plugin."""
+        return installed(self.law) if self.force_law == "python" else contextlib.nullcontext()
+
+    def step(self, d: mujoco.MjData) -> None:
+        mujoco.mj_step(self.model, d)
+        if self.force_law == "python":
+            self.law.update_loads(d)
+
     def sample(self, d: mujoco.MjData) -> dict:
         """Trace quantities at the current state (same names and units as the analytic trace)."""
+        if self.plugin_state is not None:
+            self.law.F_z = d.plugin_state[self.plugin_state].copy()
         f = self.law.forces(d)
         R = d.xmat[self.chassis].reshape(3, 3)
         yaw = float(np.arctan2(R[1, 0], R[0, 0]))
@@ -291,7 +342,7 @@ class Simulator:
         n_out = int(round(duration_s / output_dt_s))
         per_out = max(1, int(round(output_dt_s / m.opt.timestep)))
         rows = []
-        with installed(self.law):
+        with self.stepping():
             self.law.F_z = self.law.F_static.copy()
             self.set_inputs(d, schedule, 0.0)
             mujoco.mj_forward(m, d)
@@ -299,8 +350,7 @@ class Simulator:
             for j in range(1, n_out + 1):
                 for _ in range(per_out):
                     self.set_inputs(d, schedule, d.time)
-                    mujoco.mj_step(m, d)
-                    self.law.update_loads(d)
+                    self.step(d)
                 self.set_inputs(d, schedule, d.time)
                 mujoco.mj_forward(m, d)
                 rows.append(self.sample(d))
@@ -329,6 +379,7 @@ def simulate(
     law: LawOptions = LawOptions(),
     output_dt_s: float = 0.01,
     progress=None,
+    force_law: str = "plugin",
 ):
     """Run ``vspec`` in MuJoCo from rest; the same trace schema as :func:`agv_mj.analytic.simulate`."""
     schedule = schedule or vspec.inputs or Schedule()
@@ -340,5 +391,5 @@ def simulate(
         for n in getattr(schedule, group):
             if n not in names:
                 raise EngineError(f"inputs.{group}.{n}: no unit of that name; units: {', '.join(sorted(names))}")
-    sim = Simulator(vspec, build=build, law=law, voltage_units=tuple(schedule.voltage_V))
+    sim = Simulator(vspec, build=build, law=law, voltage_units=tuple(schedule.voltage_V), force_law=force_law)
     return sim.run(schedule, duration_s, output_dt_s=output_dt_s, progress=progress)

@@ -293,8 +293,47 @@ def check_wheels_touch(m: mujoco.MjModel, vspec: VehicleSpec, tol_m: float = 1e-
             )
 
 
-def mjcf(vspec: VehicleSpec, options: BuildOptions = BuildOptions()) -> str:
-    """MJCF text of the generated model (loads in stock MuJoCo)."""
+def mjcf(vspec: VehicleSpec, options: BuildOptions = BuildOptions(), *, force_law: str = "plugin", law=None) -> str:
+    """MJCF text of the generated model.
+
+    ``force_law = "plugin"`` declares the native wheel-law instance (load the
+    plugin library before loading the file); ``"none"`` writes the bare model
+    that loads in stock MuJoCo (its comment names the law it needs).
+    """
+    if force_law not in ("plugin", "none"):
+        raise EngineError(f"force_law = {force_law!r} is not a valid choice; valid choices: plugin, none")
     s = build_spec(vspec, options)
+    if force_law == "plugin":
+        from agv_mj import plugin
+        from agv_mj.mujoco_engine import LawOptions, law_parameters
+
+        plugin.load()
+        law = law or LawOptions()
+        add_wheel_law_plugin(s, vspec, law_parameters(vspec, options.timestep_s, law), load=law.load, v_eps_mps=law.v_eps_mps)
     s.compile()
     return s.to_xml()
+
+
+PLUGIN_INSTANCE = "wheel_law"
+
+
+def add_wheel_law_plugin(mspec: mujoco.MjSpec, vspec: VehicleSpec, params: dict, *, load: str, v_eps_mps: float) -> None:
+    """Declare the native ``agv_mj.wheel_law`` instance (the library must be loaded: :func:`agv_mj.plugin.load`)."""
+    from agv_mj.plugin import PLUGIN_NAME
+
+    def fmt(a):
+        return " ".join(repr(float(x)) for x in a)
+
+    mspec.activate_plugin(PLUGIN_NAME)
+    p = mspec.add_plugin(name=PLUGIN_INSTANCE, plugin_name=PLUGIN_NAME, active=True)
+    p.config = {
+        "wheels": " ".join(f"{u.name}_wheel" for u in vspec.units),
+        **{k: fmt(params[k]) for k in ("radius", "cornering", "k_cn", "k1", "k2", "c_slip", "fz")},
+        "load": load,
+        "v_eps": repr(float(v_eps_mps)),
+    }
+    mspec.comment = (
+        "This vehicle uses the native agv-mj wheel law, plugin agv_mj.wheel_law (libagv_mj_wheel_law.so, "
+        "built by 'pip install agv-mj' into agv_mj/_plugin/). Load it before this file: simulate -p <that folder>, "
+        "MUJOCO_PLUGIN_DIR=<that folder>, or mujoco.mj_loadPluginLibrary(path) in Python."
+    )

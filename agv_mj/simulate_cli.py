@@ -79,7 +79,7 @@ def _cmd_simulate(args) -> int:
         law = mujoco_engine.LawOptions(load=args.load)
         law.validate(build.base)
         build.validate()
-        trace = mujoco_engine.simulate(spec, schedule, duration_s=args.duration, build=build, law=law, progress=bar)
+        trace = mujoco_engine.simulate(spec, schedule, duration_s=args.duration, build=build, law=law, progress=bar, force_law=args.force_law)
     trace.write(out)
     print(f"wrote {out}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
     return 0
@@ -92,6 +92,30 @@ def _cmd_bench(args) -> int:
         bench.analytic(args.file, batch=args.batch, steps=args.steps)
     else:
         bench.mujoco_models(steps=args.steps * 10)
+        bench.rollout_threads()
+        if args.comparer:
+            bench.comparer()
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from agv_mj import batch
+
+    out = Path(args.output)
+    if out.suffix != ".csv":
+        raise SpecError([Problem(str(out), "-o", str(out), "the results table must end in .csv", choices=(".csv",))])
+    if args.threads < 1:
+        raise EngineError(f"--threads {args.threads}: must be >= 1")
+    sw = batch.load_sweep(args.sweep)
+    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
+    print(f"{len(sw.variants)} variants x {len(engines)} engine(s), {sw.duration_s:g} s each")
+    rows = batch.run_sweep(sw, engines=engines, threads=args.threads, progress=ProgressBar("sweep"))
+    batch.write_table(rows, out)
+    keys = list(rows[0])
+    print("  ".join(f"{k:>14.14}" for k in keys))
+    for r in rows:
+        print("  ".join(f"{r[k]:>14.5g}" if isinstance(r[k], float) else f"{str(r[k]):>14.14}" for k in keys))
+    print(f"wrote {out}: {len(rows)} rows")
     return 0
 
 
@@ -104,7 +128,7 @@ def _cmd_mjcf(args) -> int:
         raise SpecError([Problem(str(out), "-o", str(out), "MJCF output must end in .xml", choices=(".xml",))])
     build = BuildOptions(base=args.base, timestep_s=args.timestep)
     build.validate()
-    text = mjcf(load_spec(args.file), build)
+    text = mjcf(load_spec(args.file), build, force_law=args.force_law)
     tmp = out.with_name(out.name + ".part")
     tmp.write_text(text)
     tmp.replace(out)
@@ -167,11 +191,13 @@ def register(sub) -> None:
     s.add_argument("-o", "--output", required=True, help="trace file (.csv or .npz)")
     _mujoco_args(s)
     s.add_argument("--load", default="prescribed", choices=["prescribed", "contact"], help="MuJoCo normal loads: the spec's load model, or contact forces (needs --base free)")
+    s.add_argument("--force-law", default="plugin", choices=["plugin", "python"], help="MuJoCo wheel law: the native plugin (default) or the Python reference callback")
     s.set_defaults(func=_cmd_simulate)
 
     x = sub.add_parser("mjcf", help="write the generated MuJoCo model as MJCF")
     x.add_argument("file", help="vehicle TOML file")
     x.add_argument("-o", "--output", required=True, help="MJCF file (.xml)")
+    x.add_argument("--force-law", default="plugin", choices=["plugin", "none"], help="declare the native wheel-law plugin instance (default) or write the bare model for stock MuJoCo")
     _mujoco_args(x)
     x.set_defaults(func=_cmd_mjcf)
 
@@ -189,7 +215,15 @@ def register(sub) -> None:
     b.add_argument("--file", default=str(Path(__file__).resolve().parent.parent / "models" / "concic3.toml"))
     b.add_argument("--batch", type=int, default=1024)
     b.add_argument("--steps", type=int, default=200)
+    b.add_argument("--comparer", action="store_true", help="(mujoco) also time the comparer on the thesis cases, Python callback vs plugin")
     b.set_defaults(func=_cmd_bench)
+
+    w = sub.add_parser("sweep", help="run a grid of variants on both engines (mujoco.rollout, analytic batch)")
+    w.add_argument("sweep", help="sweep TOML ([sweep] model, duration_s; [grid] key = [values])")
+    w.add_argument("-o", "--output", required=True, help="results table (.csv)")
+    w.add_argument("--engine", default="both", choices=["both", "analytic", "mujoco"])
+    w.add_argument("--threads", type=int, default=2, help="mujoco.rollout threads")
+    w.set_defaults(func=_cmd_sweep)
 
 
 def _cmd_import_urdf(args) -> int:

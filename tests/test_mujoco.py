@@ -127,8 +127,8 @@ def test_two_fresh_runs_are_identical():
 
 def test_callback_is_restored_and_never_double_counted():
     spec = load_spec(MODELS[0])
-    sim = Simulator(spec)
-    other = Simulator(spec)
+    sim = Simulator(spec, force_law="python")
+    other = Simulator(spec, force_law="python")
     assert mujoco.get_mjcb_passive() is None
     with installed(sim.law):
         with pytest.raises(EngineError, match="already installed"):
@@ -149,7 +149,7 @@ def test_callback_is_restored_and_never_double_counted():
 
 def test_foreign_callback_is_not_replaced():
     spec = load_spec(MODELS[0])
-    sim = Simulator(spec)
+    sim = Simulator(spec, force_law="python")
 
     def foreign(m, d):
         pass

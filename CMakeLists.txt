@@ -1,0 +1,33 @@
+# Builds the native wheel-law plugin (agv_mj/plugin/wheel_law.c) against the
+# headers and libmujoco.so.<version> shipped in the installed mujoco wheel.
+cmake_minimum_required(VERSION 3.18)
+project(agv_mj_wheel_law LANGUAGES C)
+
+find_package(Python COMPONENTS Interpreter REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import mujoco, os; print(os.path.dirname(mujoco.__file__)); print(mujoco.__version__)"
+  OUTPUT_VARIABLE MUJOCO_INFO OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE MUJOCO_FOUND)
+if(NOT MUJOCO_FOUND EQUAL 0)
+  message(FATAL_ERROR "agv-mj: the build needs the mujoco Python package (pinned in pyproject.toml) to find its headers and library")
+endif()
+string(REPLACE "\n" ";" MUJOCO_INFO "${MUJOCO_INFO}")
+list(GET MUJOCO_INFO 0 MUJOCO_DIR)
+list(GET MUJOCO_INFO 1 MUJOCO_VERSION)
+set(MUJOCO_LIB "${MUJOCO_DIR}/libmujoco.so.${MUJOCO_VERSION}")
+if(NOT EXISTS "${MUJOCO_LIB}")
+  message(FATAL_ERROR "agv-mj: ${MUJOCO_LIB} not found in the mujoco wheel")
+endif()
+message(STATUS "agv-mj: building against ${MUJOCO_LIB}")
+
+add_library(agv_mj_wheel_law SHARED agv_mj/plugin/wheel_law.c)
+target_include_directories(agv_mj_wheel_law PRIVATE "${MUJOCO_DIR}/include")
+target_link_libraries(agv_mj_wheel_law PRIVATE "${MUJOCO_LIB}" m)
+target_compile_options(agv_mj_wheel_law PRIVATE -O2 -Wall -Wextra)
+# libmujoco is found by its soname among the libraries Python's mujoco has loaded;
+# the rpath also finds it in site-packages/mujoco next to site-packages/agv_mj.
+set_target_properties(agv_mj_wheel_law PROPERTIES
+  C_VISIBILITY_PRESET hidden
+  BUILD_RPATH "${MUJOCO_DIR}"
+  INSTALL_RPATH "$ORIGIN/../../mujoco")
+
+install(TARGETS agv_mj_wheel_law LIBRARY DESTINATION agv_mj/_plugin)
