@@ -150,11 +150,15 @@ def build_spec(vspec: VehicleSpec, options: BuildOptions = BuildOptions()) -> mu
             f"{vspec.source}: body.yaw_inertia_kgm2 = {b.yaw_inertia_kgm2}: the wheel units alone have {sum(unit_izz):.4g} kg m^2 "
             "about the mass centre; the whole vehicle's yaw inertia must exceed it"
         )
-    ixx_ch = b.roll_inertia_kgm2 if (b.roll_inertia_kgm2 > 0 and not roll) else 0.5 * izz_ch
+    # Roll and pitch inertias of the main body are not in the spec (3 DOF): the
+    # spec's I_x if given, else 0.6 I_z; pitch then satisfies the triangle
+    # inequality with margin (MJCF output rounds to 6 digits).
+    ixx_ch = b.roll_inertia_kgm2 if (b.roll_inertia_kgm2 > 0 and not roll) else 0.6 * izz_ch
+    iyy_ch = max(0.6 * izz_ch, 1.05 * abs(izz_ch - ixx_ch), 0.05 * (ixx_ch + izz_ch))
     chassis.explicitinertial = True
     chassis.mass = m_ch
     chassis.ipos = [x_ch, y_ch, z_ch]
-    chassis.inertia = [ixx_ch, 0.5 * izz_ch + 1e-9, izz_ch]
+    chassis.inertia = [ixx_ch, iyy_ch, izz_ch]
     chassis.add_geom(
         name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=[x_ch, y_ch, z_ch], contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.8, 0.6]
     )

@@ -107,3 +107,19 @@ def test_simulate_bad_input_writes_nothing(tmp_path, extra, inputs_text, expect,
     err = capsys.readouterr().err
     assert expect in err and "Traceback" not in err
     assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_sweep_command_writes_a_table(tmp_path, capsys):
+    sw = tmp_path / "sw.toml"
+    model = (Path(__file__).parent.parent / "models" / "concic2.toml").as_posix()
+    sw.write_text(f'[sweep]\nmodel = "{model}"\nduration_s = 0.2\n[grid]\n"inputs.current_A.left.after" = [1.0, 2.0]\n')
+    out = tmp_path / "r.csv"
+    assert main(["sweep", str(sw), "-o", str(out)]) == 0
+    assert len(out.read_text().splitlines()) == 1 + 4  # 2 variants x 2 engines
+    before = sorted(os.listdir(tmp_path))
+    assert main(["sweep", str(sw), "-o", str(tmp_path / "r.txt")]) == 2
+    sw.write_text(f'[sweep]\nmodel = "{model}"\n[grid]\n"units.lefft.radius_m" = [0.1]\n')
+    assert main(["sweep", str(sw), "-o", str(tmp_path / "r2.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "names no unit 'lefft'" in err and "left, right" in err
+    assert sorted(os.listdir(tmp_path)) == before

@@ -199,9 +199,9 @@ def test_mjcf_loads_in_stock_mujoco(tmp_path):
     from agv_mj.cli import main
 
     out = tmp_path / "m.xml"
-    assert main(["mjcf", str(MODELS[1]), "-o", str(out)]) == 0
+    assert main(["mjcf", str(MODELS[1]), "-o", str(out), "--force-law", "none"]) == 0
     text = out.read_text()
-    assert "agv-mj wheel force law" in text
+    assert "agv-mj wheel force law" in text and "plugin" not in text.split("-->")[1]
     m = mujoco.MjModel.from_xml_path(str(out))
     assert m.nu == 4
     # Steering limits survive the XML round trip in radians.
