@@ -338,6 +338,6 @@ def add_wheel_law_plugin(mspec: mujoco.MjSpec, vspec: VehicleSpec, params: dict,
     }
     mspec.comment = (
         "This vehicle uses the native agv-mj wheel law, plugin agv_mj.wheel_law (libagv_mj_wheel_law.so, "
-        "built by 'pip install agv-mj' into agv_mj/_plugin/). Load it before this file: simulate -p <that folder>, "
-        "MUJOCO_PLUGIN_DIR=<that folder>, or mujoco.mj_loadPluginLibrary(path) in Python."
+        "built by 'pip install agv-mj' into agv_mj/_plugin/). Load it before this file: put it in the mujoco_plugin/ "
+        "folder next to MuJoCo's simulate executable, or call agv_mj.plugin.load() or mujoco.mj_loadPluginLibrary(path) in Python."
     )
