@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import copy
 import itertools
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,7 +32,7 @@ import numpy as np
 
 from agv_mj.errors import EngineError, Problem, SpecError
 from agv_mj.inputs import Schedule
-from agv_mj.spec import VehicleSpec, parse_spec
+from agv_mj.spec import VehicleSpec, parse_spec, read_toml
 from agv_mj.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
 
 
@@ -168,12 +167,7 @@ def _set_path(doc: dict, key: str, value, file: str) -> None:
 def load_sweep(path: str | Path) -> Sweep:
     path = Path(path)
     file = str(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError([Problem(file, "", None, "file not found")]) from None
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError([Problem(file, "", None, f"is not valid TOML: {e}")]) from None
+    doc = read_toml(path)
     problems = []
     sw = doc.get("sweep")
     if not isinstance(sw, dict) or "model" not in sw:
@@ -190,7 +184,7 @@ def load_sweep(path: str | Path) -> Sweep:
     if problems:
         raise SpecError(problems)
     model_path = (path.parent / sw["model"]).resolve()
-    base = tomllib.loads(model_path.read_text(encoding="utf-8"))
+    base = read_toml(model_path)
     keys = list(grid)
     variants, specs = [], []
     for combo in itertools.product(*(grid[k] for k in keys)):

@@ -7,13 +7,12 @@ thesis's qualitative claims as checks (``docs/compare.md``).
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from agv_mj import schema
 from agv_mj.errors import Problem, SpecError
-from agv_mj.spec import VehicleSpec, _check_inputs, _schedule, load_spec
+from agv_mj.spec import VehicleSpec, _check_inputs, _schedule, load_spec, read_toml
 
 _num = schema._num
 
@@ -112,12 +111,7 @@ def load_case(path: str | Path) -> Case:
     """Read and validate a case file. Raises :class:`SpecError` with every problem."""
     path = Path(path)
     file = str(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError([Problem(file, "", None, "file not found")]) from None
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError([Problem(file, "", None, f"is not valid TOML: {e}")]) from None
+    doc = read_toml(path)
     problems: list[Problem] = []
     clean = schema.validate(CASE, doc, (), file, problems)
     if problems:

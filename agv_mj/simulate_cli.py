@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-import tomllib
 from pathlib import Path
 
 from agv_mj.errors import EngineError, Problem, SpecError
@@ -16,13 +15,10 @@ def load_inputs(path: str, spec):
     from agv_mj import schema
     from agv_mj.spec import _check_inputs, _schedule
 
+    from agv_mj.spec import read_toml
+
     file = str(path)
-    try:
-        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError([Problem(file, "", None, "file not found")]) from None
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError([Problem(file, "", None, f"is not valid TOML: {e}")]) from None
+    doc = read_toml(path)
     problems: list[Problem] = []
     top = schema.Table("inputs file", {"inputs": schema.INPUTS})
     clean = schema.validate(top, doc, (), file, problems)

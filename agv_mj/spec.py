@@ -23,7 +23,7 @@ import numpy as np
 
 from agv_mj import schema
 from agv_mj.errors import Problem, SpecError
-from agv_mj.inputs import Schedule, Signal, signal_from_table
+from agv_mj.inputs import Schedule, signal_from_table
 
 GRAVITY_MPS2 = 9.81  # same value as MuJoCo's default gravity
 
@@ -445,38 +445,21 @@ def parse_spec(doc: dict, *, file: str = "<memory>") -> VehicleSpec:
     return spec
 
 
-def load_spec(path: str | Path) -> VehicleSpec:
-    """Read and validate a vehicle TOML file. Raises :class:`SpecError`."""
-    path = Path(path)
+def read_toml(path: str | Path) -> dict:
+    """Parse a TOML file; a missing, unreadable or malformed file raises :class:`SpecError`."""
     file = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SpecError([Problem(file, "", None, "file not found")]) from None
     except (OSError, UnicodeDecodeError) as e:
         raise SpecError([Problem(file, "", None, f"cannot be read: {e}")]) from None
     try:
-        doc = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SpecError([Problem(file, "", None, f"is not valid TOML: {e}")]) from None
-    return parse_spec(doc, file=file)
 
 
-__all__ = [
-    "Body",
-    "CasterGeometry",
-    "GRAVITY_MPS2",
-    "KINDS",
-    "LoadModel",
-    "Motor",
-    "RollingResistance",
-    "Schedule",
-    "SideFriction",
-    "Signal",
-    "SteerMotor",
-    "Steering",
-    "Unit",
-    "VehicleSpec",
-    "load_spec",
-    "parse_spec",
-]
+def load_spec(path: str | Path) -> VehicleSpec:
+    """Read and validate a vehicle TOML file. Raises :class:`SpecError`."""
+    return parse_spec(read_toml(path), file=str(path))

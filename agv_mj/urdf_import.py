@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -154,14 +153,9 @@ def _subtree_links(u, link: str) -> list[str]:
 
 
 def _load_overlay(path: str | None) -> dict:
-    if not path:
-        return {}
-    try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SpecError([Problem(str(path), "", None, "file not found")]) from None
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError([Problem(str(path), "", None, f"is not valid TOML: {e}")]) from None
+    from agv_mj.spec import read_toml
+
+    return read_toml(path) if path else {}
 
 
 OVERLAY_KEYS = ("vehicle", "defaults", "units", "load", "inputs", "accept_holonomic_plugin")

@@ -234,7 +234,7 @@ def test_steady_roll_angle_leans_out_of_the_turn():
     spec = roll_vehicle(ms)
     sched = Schedule(current_A={"rl": Signal.constant(3.0), "rr": Signal.constant(3.0)}, steer_rad={"front": Signal.constant(0.2)})
     tr = run(spec, sched, 5.0, dt_s=5e-4)
-    u, v, r = tr["u_mps"][-1], tr["v_mps"][-1], tr["r_radps"][-1]
+    u, r = tr["u_mps"][-1], tr["r_radps"][-1]
     assert r > 0  # left turn
     a_y = r * u  # steady: v' = 0
     phi = tr["roll_rad"][-1]
