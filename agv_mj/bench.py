@@ -39,7 +39,7 @@ def analytic(file: str, *, batch: int = 1024, steps: int = 200) -> dict:
     return {"single_s": t1, "batch_per_vehicle_s": per, "ratio": t1 / per}
 
 
-def mujoco_models(*, steps: int = 2000) -> dict:
+def mujoco_models(*, steps: int = 10000) -> dict:
     """Per-step cost of each shipped thesis model: bare, Python wheel law, native plugin."""
     from pathlib import Path
 
@@ -76,10 +76,14 @@ def mujoco_models(*, steps: int = 2000) -> dict:
                 return (time.perf_counter() - t0) / steps
 
         run(bare_sim, False)  # warm-up
-        # Best of three: the machine is shared and a step is a few microseconds.
-        bare = min(run(bare_sim, False) for _ in range(3))
-        py = min(run(bare_sim, True) for _ in range(3))
-        pl = min(run(plug_sim, True) for _ in range(3))
+        # A step is a few microseconds on a shared machine: interleave the
+        # variants in rounds and take each one's median.
+        rounds = {"bare": [], "python": [], "plugin": []}
+        for _ in range(5):
+            rounds["bare"].append(run(bare_sim, False))
+            rounds["plugin"].append(run(plug_sim, True))
+            rounds["python"].append(run(bare_sim, True))
+        bare, py, pl = (float(np.median(rounds[k])) for k in ("bare", "python", "plugin"))
         out[(spec.name, base)] = (bare, py, pl)
         print(
             f"  {spec.name:20s} {base:6s} dt {dt:.2g}  bare {bare * 1e6:6.1f} us/step  python law {py * 1e6:6.1f} ({py / bare:5.2f}x)  "
@@ -108,13 +112,15 @@ def rollout_threads(*, file: str | None = None, nbatch: int = 64, nstep: int = 2
     sim.set_inputs(d, spec.inputs, 1.0)
     ctrl = np.tile(d.ctrl, (nbatch, nstep, 1))
     x0 = np.tile(x0, (nbatch, 1))
-    times = {}
-    for nthread in (1, 2):
-        datas = [mujoco.MjData(m) for _ in range(nthread)]
-        rollout.rollout(m, datas, x0, ctrl[:, :50])  # warm-up
-        t0 = time.perf_counter()
-        rollout.rollout(m, datas, x0, ctrl)
-        times[nthread] = time.perf_counter() - t0
+    times = {1: [], 2: []}
+    datas = {n: [mujoco.MjData(m) for _ in range(n)] for n in (1, 2)}
+    rollout.rollout(m, datas[2], x0, ctrl[:, :50])  # warm-up
+    for _ in range(3):  # interleaved, best of three
+        for nthread in (1, 2):
+            t0 = time.perf_counter()
+            rollout.rollout(m, datas[nthread], x0, ctrl)
+            times[nthread].append(time.perf_counter() - t0)
+    times = {k: min(v) for k, v in times.items()}
     ratio = times[1] / times[2]
     print(f"rollout {spec.name}, plugin law, {nbatch} x {nstep} steps: 1 thread {times[1]:.2f} s, 2 threads {times[2]:.2f} s, throughput ratio {ratio:.2f} (target >= 1.8)")
     return ratio

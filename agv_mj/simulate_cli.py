@@ -87,7 +87,7 @@ def _cmd_bench(args) -> int:
     if args.engine == "analytic":
         bench.analytic(args.file, batch=args.batch, steps=args.steps)
     else:
-        bench.mujoco_models(steps=args.steps * 10)
+        bench.mujoco_models(steps=args.steps * 50)
         bench.rollout_threads()
         if args.comparer:
             bench.comparer()
