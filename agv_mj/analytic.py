@@ -234,22 +234,40 @@ class Model:
         fo["F_ground_long"] = fo["F_drive"] + fo["F_roll"] - self.k_spin * a_l
         return a, w, fo, F_z
 
-    def mass_matrix(self, c, s, Jr):
-        """``M`` of ``M a = f``, shape ``(B, 4 + nc, 4 + nc)``; ``c, s`` the headings, ``Jr`` the yaw lever of the spin added mass."""
-        B, k = c.shape[0], 4 + self.nc
-        M = np.zeros((B, k, k))
-        M[:, 0, 0] = M[:, 1, 1] = self.m
-        M[:, 1, 2] = M[:, 2, 1] = -self.ms * self.hs
-        M[:, 2, 2] = self.Ix
-        M[:, 2, 3] = M[:, 3, 2] = -self.Ixz
-        M[:, 3, 3] = self.Iz
+    def _base_mass_matrix(self) -> np.ndarray:
+        """The constant part of ``M`` (body, roll coupling, caster swivels), ``(k, k)``."""
+        k = 4 + self.nc
+        M = np.zeros((k, k))
+        M[0, 0] = M[1, 1] = self.m
+        M[1, 2] = M[2, 1] = -self.ms * self.hs
+        M[2, 2] = self.Ix
+        M[2, 3] = M[3, 2] = -self.Ixz
+        M[3, 3] = self.Iz
         if self.nc:
             ci = np.arange(self.nc)
-            M[:, 3, 4 + ci] = M[:, 4 + ci, 3] = self.I_c
-            M[:, 4 + ci, 4 + ci] = self.I_c
-        # Added spin mass: k_i J_i^T J_i with J_i = (h_x, h_y, 0, h_y q_x - h_x q_y).
-        Jm = np.stack([c, s, np.zeros_like(c), Jr], axis=-1) * np.sqrt(self.k_spin)[:, None]
-        M[:, :4, :4] += np.einsum("bni,bnj->bij", Jm, Jm)
+            M[3, 4 + ci] = M[4 + ci, 3] = self.I_c
+            M[4 + ci, 4 + ci] = self.I_c
+        return M
+
+    def mass_matrix(self, c, s, Jr):
+        """``M`` of ``M a = f``, shape ``(B, 4 + nc, 4 + nc)``; ``c, s`` the headings, ``Jr`` the yaw lever of the spin added mass."""
+        if not hasattr(self, "_M0"):
+            self._M0 = self._base_mass_matrix()
+        M = np.repeat(self._M0[None], c.shape[0], axis=0)
+        # Added spin mass: sum_i k_i J_i^T J_i with J_i = (h_x, h_y, 0, h_y q_x - h_x q_y).
+        k = self.k_spin
+        kc, ks = k * c, k * s
+        m00, m01, m03 = (kc * c).sum(1), (kc * s).sum(1), (kc * Jr).sum(1)
+        m11, m13, m33 = (ks * s).sum(1), (ks * Jr).sum(1), (k * Jr * Jr).sum(1)
+        M[:, 0, 0] += m00
+        M[:, 1, 1] += m11
+        M[:, 3, 3] += m33
+        M[:, 0, 1] += m01
+        M[:, 1, 0] += m01
+        M[:, 0, 3] += m03
+        M[:, 3, 0] += m03
+        M[:, 1, 3] += m13
+        M[:, 3, 1] += m13
         return M
 
     def stiffest_rate(self) -> float:
@@ -338,9 +356,12 @@ class InputArrays:
         return out
 
     def at(self, t: float):
-        """``(steer, current, voltage or None)`` at time ``t``."""
-        volt = self._eval("voltage_V", t) if self.has_voltage else None
-        return self._eval("steer_rad", t), self._eval("current_A", t), volt
+        """``(steer, current, voltage or None)`` at time ``t`` (the last time is cached: RK4 asks twice)."""
+        if getattr(self, "_last_t", None) != t:
+            volt = self._eval("voltage_V", t) if self.has_voltage else None
+            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt)
+            self._last_t = t
+        return self._last
 
 
 # ----------------------------------------------------------------- integration
