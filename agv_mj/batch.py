@@ -33,7 +33,7 @@ import numpy as np
 from agv_mj.errors import EngineError, Problem, SpecError
 from agv_mj.inputs import Schedule
 from agv_mj.spec import VehicleSpec, parse_spec, read_toml
-from agv_mj.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
+from agv_mj.trace import Trace
 
 
 def mujoco_batch(specs, schedules, duration_s: float, *, threads: int = 2, build=None, law=None, output_dt_s: float = 0.01, progress=None) -> list[Trace]:
@@ -41,7 +41,7 @@ def mujoco_batch(specs, schedules, duration_s: float, *, threads: int = 2, build
     import mujoco
     from mujoco import rollout
 
-    from agv_mj.mujoco_engine import LawOptions, Simulator
+    from agv_mj.mujoco_engine import LawOptions, Simulator, trace_from_samples
     from agv_mj.mujoco_model import BuildOptions
 
     build = build or BuildOptions()
@@ -90,18 +90,7 @@ def mujoco_batch(specs, schedules, duration_s: float, *, threads: int = 2, build
         if progress is not None and (j % 20 == 0 or j == n_out):
             progress(j / n_out)
     t = np.arange(n_out + 1) * per_out * dt
-    traces = []
-    for k, sim in enumerate(sims):
-        cols = {"time_s": t}
-        for c in BODY_COLUMNS[1:]:
-            cols[c] = np.array([r[c] for r in rows[k]])
-        for i, u in enumerate(sim.spec.units):
-            for c in UNIT_COLUMNS:
-                cols[f"{u.name}.{c}"] = np.array([r[c][i] for r in rows[k]])
-        for c in ["yaw_rad"] + [f"{u.name}.steer_rad" for u in sim.spec.units]:
-            cols[c] = np.unwrap(cols[c])
-        traces.append(Trace(cols, tuple(u.name for u in sim.spec.units), engine="mujoco"))
-    return traces
+    return [trace_from_samples(sim.spec, t, rows[k]) for k, sim in enumerate(sims)]
 
 
 def analytic_batch(specs, schedules, duration_s: float, *, dt_s: float = 5e-4, output_dt_s: float = 0.01, progress=None) -> list[Trace]:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from agv_mj import schema
 from agv_mj.errors import Problem, SpecError
-from agv_mj.spec import VehicleSpec, _check_inputs, _schedule, load_spec, read_toml
+from agv_mj.spec import VehicleSpec, _schedule, check_inputs_for, load_spec, read_toml
 
 _num = schema._num
 
@@ -125,11 +125,7 @@ def load_case(path: str | Path) -> Case:
         spec = replace(spec, dof=clean["case"]["dof"])
     schedule = spec.inputs
     if "inputs" in doc:
-        units_raw = [
-            {"name": u.name, "kind": u.kind, "motor": {"back_emf_Vs_per_rad": u.motor.back_emf_Vs_per_rad, "resistance_ohm": u.motor.resistance_ohm} if u.motor else None}
-            for u in spec.units
-        ]
-        _check_inputs({"inputs": clean["inputs"]}, units_raw, file, problems)
+        problems += check_inputs_for(spec, clean["inputs"], file)
         schedule = _schedule(clean["inputs"], spec.source_frame)
     if schedule is None:
         problems.append(Problem(file, "inputs", None, f"is required: the vehicle file {model_path.name} has no [inputs] either"))

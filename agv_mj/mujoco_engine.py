@@ -335,8 +335,6 @@ class Simulator:
 
     def run(self, schedule: Schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None):
         """Step from rest for ``duration_s``; returns an :class:`agv_mj.trace.Trace`."""
-        from agv_mj.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
-
         m = self.model
         d = self.initial_data()
         n_out = int(round(duration_s / output_dt_s))
@@ -358,16 +356,23 @@ class Simulator:
                     raise EngineError(f"the MuJoCo state became non-finite at t = {d.time:.4g} s")
                 if progress is not None and (j % 50 == 0 or j == n_out):
                     progress(j / n_out)
-        cols = {"time_s": np.arange(n_out + 1) * per_out * m.opt.timestep}
-        for c in BODY_COLUMNS[1:]:
-            cols[c] = np.array([r[c] for r in rows])
-        for i, u in enumerate(self.spec.units):
-            for c in UNIT_COLUMNS:
-                cols[f"{u.name}.{c}"] = np.array([r[c][i] for r in rows])
-        # Angles continuous in time, like the analytic engine's integrated states.
-        for c in ["yaw_rad"] + [f"{u.name}.steer_rad" for u in self.spec.units]:
-            cols[c] = np.unwrap(cols[c])
-        return Trace(cols, tuple(u.name for u in self.spec.units), engine="mujoco")
+        return trace_from_samples(self.spec, np.arange(n_out + 1) * per_out * m.opt.timestep, rows)
+
+
+def trace_from_samples(vspec: VehicleSpec, t: np.ndarray, rows: list[dict]):
+    """A :class:`agv_mj.trace.Trace` from :meth:`Simulator.sample` rows taken at times ``t``."""
+    from agv_mj.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
+
+    cols = {"time_s": t}
+    for c in BODY_COLUMNS[1:]:
+        cols[c] = np.array([r[c] for r in rows])
+    for i, u in enumerate(vspec.units):
+        for c in UNIT_COLUMNS:
+            cols[f"{u.name}.{c}"] = np.array([r[c][i] for r in rows])
+    # Angles continuous in time, like the analytic engine's integrated states.
+    for c in ["yaw_rad"] + [f"{u.name}.steer_rad" for u in vspec.units]:
+        cols[c] = np.unwrap(cols[c])
+    return Trace(cols, tuple(u.name for u in vspec.units), engine="mujoco")
 
 
 def simulate(

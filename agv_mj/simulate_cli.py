@@ -13,7 +13,7 @@ TRACE_SUFFIXES = (".csv", ".npz")
 def load_inputs(path: str, spec):
     """Read an inputs TOML file (an ``[inputs]`` table) and check it against ``spec``."""
     from agv_mj import schema
-    from agv_mj.spec import _check_inputs, _schedule
+    from agv_mj.spec import _schedule, check_inputs_for
 
     from agv_mj.spec import read_toml
 
@@ -26,11 +26,7 @@ def load_inputs(path: str, spec):
         problems.append(Problem(file, "inputs", None, "is required but missing"))
     if problems:
         raise SpecError(problems)
-    units_raw = [
-        {"name": u.name, "kind": u.kind, "motor": {"back_emf_Vs_per_rad": u.motor.back_emf_Vs_per_rad, "resistance_ohm": u.motor.resistance_ohm} if u.motor else None}
-        for u in spec.units
-    ]
-    _check_inputs(clean, units_raw, file, problems)
+    problems += check_inputs_for(spec, clean["inputs"], file)
     if problems:
         raise SpecError(problems)
     # Inputs files are written in the vehicle file's frame.

@@ -385,6 +385,17 @@ def _check_inputs(doc: dict, units_raw: list[dict], file: str, problems: list[Pr
         problems.append(Problem(file, f"inputs.voltage_V.{name}", None, "unit is also in inputs.current_A; drive each motor by current or by voltage, not both"))
 
 
+def check_inputs_for(spec: "VehicleSpec", inputs_table: dict, file: str) -> list[Problem]:
+    """Problems of a validated ``[inputs]`` table against an already loaded vehicle."""
+    units_raw = [
+        {"name": u.name, "kind": u.kind, "motor": {"back_emf_Vs_per_rad": u.motor.back_emf_Vs_per_rad, "resistance_ohm": u.motor.resistance_ohm} if u.motor else None}
+        for u in spec.units
+    ]
+    problems: list[Problem] = []
+    _check_inputs({"inputs": inputs_table}, units_raw, file, problems)
+    return problems
+
+
 def _schedule(ins: dict | None, frame: str) -> Schedule | None:
     if not ins:
         return None
