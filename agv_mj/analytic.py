@@ -137,6 +137,7 @@ class Model:
         # Columns of the acceleration vector that are free at this DOF.
         self.free = [0, 1, 2, 3] if roll else ([0, 1, 3] if spec.dof == 3 else [0, 3])
         self.free += [4 + k for k in range(self.nc)]
+        self._M0 = self._base_mass_matrix()
 
     # ------------------------------------------------------------------ state
 
@@ -251,8 +252,6 @@ class Model:
 
     def mass_matrix(self, c, s, Jr):
         """``M`` of ``M a = f``, shape ``(B, 4 + nc, 4 + nc)``; ``c, s`` the headings, ``Jr`` the yaw lever of the spin added mass."""
-        if not hasattr(self, "_M0"):
-            self._M0 = self._base_mass_matrix()
         M = np.repeat(self._M0[None], c.shape[0], axis=0)
         # Added spin mass: sum_i k_i J_i^T J_i with J_i = (h_x, h_y, 0, h_y q_x - h_x q_y).
         k = self.k_spin
@@ -307,7 +306,7 @@ class Model:
         u, v, r = q[:, IU], q[:, IV], q[:, IR]
         a_x = a[:, 0] - r * v
         a_y = a[:, 1] + r * u
-        return loads.dynamic_loads(self.spec, a_x, a_y, q[:, IPHI])
+        return loads.transferred_loads(self.spec, self.F_static, self.P_transfer, a_x, a_y, q[:, IPHI])
 
     def evaluate(self, q, steer, current, voltage=None):
         """Accelerations with the spec's load model (one fixed-point pass for ``dynamic``)."""
@@ -347,6 +346,7 @@ class InputArrays:
         self.model = model
         self.schedules = schedules
         self.has_voltage = any(s.voltage_V for s in schedules)
+        self._last_t, self._last = None, None
 
     def _eval(self, group: str, t: float) -> np.ndarray:
         out = np.zeros((len(self.schedules), self.model.n))
@@ -357,7 +357,7 @@ class InputArrays:
 
     def at(self, t: float):
         """``(steer, current, voltage or None)`` at time ``t`` (the last time is cached: RK4 asks twice)."""
-        if getattr(self, "_last_t", None) != t:
+        if self._last_t != t:
             volt = self._eval("voltage_V", t) if self.has_voltage else None
             self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt)
             self._last_t = t

@@ -97,12 +97,16 @@ def dynamic_loads(spec: VehicleSpec, a_x, a_y, roll_rad=0.0, *, clamp: bool = Tr
     returns shape ``S + (n,)``. With ``clamp`` a lifted wheel carries 0, never
     a negative load (the remainder is not redistributed; see docs/model.md).
     """
+    return transferred_loads(spec, static_loads(spec), transfer_matrix(spec), a_x, a_y, roll_rad, clamp=clamp)
+
+
+def transferred_loads(spec: VehicleSpec, F_static, P, a_x, a_y, roll_rad=0.0, *, clamp: bool = True) -> np.ndarray:
+    """:func:`dynamic_loads` with the static loads and :func:`transfer_matrix` given (hot path)."""
     b = spec.body
     a_x, a_y, roll = np.broadcast_arrays(np.asarray(a_x, float), np.asarray(a_y, float), np.asarray(roll_rad, float))
     mx = b.mass_kg * a_x * b.cg_height_m
     my = b.mass_kg * a_y * b.cg_height_m + b.sprung_mass_kg * GRAVITY_MPS2 * b.sprung_cg_above_roll_axis_m * np.sin(roll)
-    P = transfer_matrix(spec)
-    F = static_loads(spec) + mx[..., None] * P[:, 0] + my[..., None] * P[:, 1]
+    F = F_static + mx[..., None] * P[:, 0] + my[..., None] * P[:, 1]
     return np.maximum(F, 0.0) if clamp else F
 
 

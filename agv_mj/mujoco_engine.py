@@ -137,6 +137,7 @@ class WheelLaw:
         name = lambda kind, s: mujoco.mj_name2id(model, kind, s)  # noqa: E731
         self.wheel_body = np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{u.name}_wheel") for u in us])
         self.geom = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{u.name}_collision") for u in us])
+        self.unit_of_geom = {int(g): i for i, g in enumerate(self.geom)}
         self.spin_dof = np.array([model.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_spin")] for u in us])
         self.is_caster = np.array([u.kind == "caster" for u in us])
         p = law_parameters(vspec, model.opt.timestep, options)
@@ -206,10 +207,9 @@ class WheelLaw:
             return
         Fz = np.zeros(self.n)
         f6 = np.zeros(6)
-        gi = {int(g): i for i, g in enumerate(self.geom)}
         for ci in range(d.ncon):
             con = d.contact[ci]
-            i = gi.get(int(con.geom1), gi.get(int(con.geom2)))
+            i = self.unit_of_geom.get(int(con.geom1), self.unit_of_geom.get(int(con.geom2)))
             if i is None:
                 continue
             mujoco.mj_contactForce(self.model, d, ci, f6)

@@ -330,3 +330,20 @@ def test_too_long_rk4_step_is_refused_with_the_fix():
     spec = load_spec(MODELS / "concic3.toml")
     with pytest.raises(EngineError, match="dt_s = 0.005 s is too long.*rk45"):
         run(spec, None, 0.1, dt_s=5e-3)
+
+
+def test_dynamic_load_model_shifts_load_rearwards_when_accelerating():
+    """load.model = dynamic: the weight stays W and moves to the rear axle under forward acceleration."""
+    units = [caster("front", 0.5, 0.0), driving("rl", -0.3, 0.25), driving("rr", -0.3, -0.25)]
+    spec = parse_spec(vehicle(units, load={"model": "dynamic"}))
+    sched = Schedule(current_A={"rl": Signal.constant(3.0), "rr": Signal.constant(3.0)})
+    tr = run(spec, sched, 0.2, dt_s=4e-4)
+    Fz = np.array([tr[f"{n}.F_z_N"][1] for n in ("rl", "rr", "front")])
+    from agv_mj import loads
+
+    static = loads.static_loads(spec)[[0, 1, 2]]  # spec order: rl, rr, front
+    assert Fz.sum() == pytest.approx(spec.weight_N)
+    assert Fz[0] > static[0] and Fz[2] < static[2]
+    # The front loses m a_x h / L: a_x from the speed change over the first sample.
+    a_x = (tr["u_mps"][2] - tr["u_mps"][0]) / (tr["time_s"][2] - tr["time_s"][0])
+    assert static[2] - Fz[2] == pytest.approx(60.0 * a_x * 0.3 / 0.8, rel=0.05)
