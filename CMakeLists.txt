@@ -1,4 +1,4 @@
-# Builds the native wheel-law plugin (agv_mj/plugin/wheel_law.c) against the
+# Builds the native wheel-law plugin (agv_mj/native/wheel_law.c) against the
 # headers and libmujoco.so.<version> shipped in the installed mujoco wheel.
 cmake_minimum_required(VERSION 3.18)
 project(agv_mj_wheel_law LANGUAGES C)
@@ -19,7 +19,7 @@ if(NOT EXISTS "${MUJOCO_LIB}")
 endif()
 message(STATUS "agv-mj: building against ${MUJOCO_LIB}")
 
-add_library(agv_mj_wheel_law SHARED agv_mj/plugin/wheel_law.c)
+add_library(agv_mj_wheel_law SHARED agv_mj/native/wheel_law.c)
 target_include_directories(agv_mj_wheel_law PRIVATE "${MUJOCO_DIR}/include")
 target_link_libraries(agv_mj_wheel_law PRIVATE "${MUJOCO_LIB}" m)
 target_compile_options(agv_mj_wheel_law PRIVATE -O2 -Wall -Wextra)
@@ -30,4 +30,4 @@ set_target_properties(agv_mj_wheel_law PROPERTIES
   BUILD_RPATH "${MUJOCO_DIR}"
   INSTALL_RPATH "$ORIGIN/../../mujoco")
 
-install(TARGETS agv_mj_wheel_law LIBRARY DESTINATION agv_mj/_plugin)
+install(TARGETS agv_mj_wheel_law LIBRARY DESTINATION agv_mj/_native)

@@ -6,4 +6,6 @@ Importing the package has no side effects; submodules are imported on use::
     spec = load_spec("models/concic3.toml")
 """
 
-__version__ = "0.1.0"
+from agv_mj.version import __version__
+
+__all__ = ["__version__"]

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agv_mj.case import load_case
-from agv_mj.compare import Result, compare
+from agv_mj.compare.case import load_case
+from agv_mj.compare.run import Result, compare
 
 
 class ParityError(AssertionError):

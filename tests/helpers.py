@@ -80,3 +80,36 @@ def vehicle(units, *, mass=60.0, load=None, **kw):
 def diff_drive(**kw):
     """Two driving wheels at y = +-0.25 and a front caster: determinate, (2,0)."""
     return vehicle([driving("left", 0.0, 0.25), driving("right", 0.0, -0.25), caster("caster", 0.4, 0.0)], **kw)
+
+
+def _split(kw, *classes):
+    """Keyword arguments split by the option class that declares them."""
+    import dataclasses
+
+    out = [{} for _ in classes]
+    for k, v in kw.items():
+        for i, cls in enumerate(classes):
+            if k in {f.name for f in dataclasses.fields(cls)}:
+                out[i][k] = v
+                break
+        else:
+            raise TypeError(f"no option {k!r}")
+    return [cls(**o) for cls, o in zip(classes, out)]
+
+
+def analytic_run(spec, schedule=None, duration=None, *, output_dt_s=0.01, **kw):
+    """The analytic engine with options given as keywords (``dt_s=``, ``v_eps_mps=`` ...)."""
+    from agv_mj.analytic.run import simulate
+    from agv_mj.formats.options import AnalyticOptions, ModelOptions
+
+    a, m = _split(kw, AnalyticOptions, ModelOptions)
+    return simulate(spec, schedule, duration_s=duration, options=a, model_options=m, output_dt_s=output_dt_s)
+
+
+def mujoco_run(spec, schedule=None, duration=None, *, output_dt_s=0.01, **kw):
+    """The MuJoCo engine with options given as keywords (``base=``, ``timestep_s=`` ...)."""
+    from agv_mj.formats.options import ModelOptions, MujocoOptions
+    from agv_mj.mujoco.simulator import simulate
+
+    o, m = _split(kw, MujocoOptions, ModelOptions)
+    return simulate(spec, schedule, duration_s=duration, options=o, model_options=m, output_dt_s=output_dt_s)

@@ -9,18 +9,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agv_mj import wheel_law
-from agv_mj.analytic import IR, IU, IV, InputArrays, Model, Options, integrate, simulate
-from agv_mj.inputs import Schedule, Signal
-from agv_mj.kinematics import inverse_kinematics
-from agv_mj.spec import GRAVITY_MPS2, load_spec, parse_spec
-from helpers import caster, driving, steered, vehicle
+from agv_mj.analytic.integrate import InputArrays, integrate
+from agv_mj.analytic.model import IR, IU, IV, Model
+from agv_mj.formats.options import AnalyticOptions as AO
+from agv_mj.formats.signals import Schedule, Signal
+from agv_mj.formats.vehicle import GRAVITY_MPS2
+from agv_mj.vehicle import wheel_law
+from agv_mj.vehicle.kinematics import inverse_kinematics
+from agv_mj.vehicle.load import load_spec, parse_spec
+from helpers import analytic_run, caster, driving, steered, vehicle
 
 MODELS = Path(__file__).parent.parent / "models"
 
 
 def run(spec, schedule, duration, **kw):
-    return simulate(spec, schedule, duration_s=duration, **kw)
+    return analytic_run(spec, schedule, duration, **kw)
 
 
 # ------------------------------------------------------------------ regularisation
@@ -72,7 +75,7 @@ def test_straight_line_start_matches_first_order_closed_form():
     """m_eff u' = 2 (N/R) (K_T I - D N u / R) - f_r W  =>  u = u_inf (1 - exp(-t / tau)).
 
     m_eff = m + 2 (I_B + J N^2) / R^2 + 2 I_Bc / R_c^2 (reflected rotor and
-    wheel inertia, MODEL.md 4.5); rolling resistance f_r m g while moving.
+    wheel inertia, docs/model.md); rolling resistance f_r m g while moving.
     """
     spec = straight_vehicle()
     I = 3.0
@@ -85,7 +88,7 @@ def test_straight_line_start_matches_first_order_closed_form():
     sched = Schedule(current_A={"left": Signal.constant(I), "right": Signal.constant(I)})
     # Tiny regularisation so sat() is the sign function the closed form assumes.
     # (A symmetric straight start has no lateral dynamics: the step check is waived.)
-    tr = run(spec, sched, 1.0, dt_s=1e-3, options=Options(v_eps_mps=1e-7, omega_eps_radps=1e-7, check_step=False))
+    tr = run(spec, sched, 1.0, dt_s=1e-3, v_eps_mps=1e-7, omega_eps_radps=1e-7, check_step=False)
     t = tr["time_s"]
     expected = u_inf * (1 - np.exp(-t / tau))
     # The only deviation: during the first RK4 stage u = 0, where sat() (and so
@@ -120,12 +123,12 @@ def test_steady_cornering_matches_linear_bicycle_model():
     spec = parse_spec(doc)
     # It starts at speed, where the tyre damper is C/u, far from the standstill
     # stability limit that check_step guards.
-    model = Model(spec, options=Options(check_step=False))
+    model = Model(spec)
     delta, I = 0.01, 4.0
     sched = Schedule(current_A={"rl": Signal.constant(I), "rr": Signal.constant(I)}, steer_rad={"fl": Signal.constant(delta), "fr": Signal.constant(delta)})
     q0 = model.initial_state(1)
     q0[0, IU] = 1.7  # start near the speed where drive balances motor damping
-    t, Q = integrate(model, InputArrays(model, [sched]), 2.0, dt_s=4e-4, q0=q0)
+    t, Q = integrate(model, InputArrays(model, [sched]), 2.0, options=AO(dt_s=4e-4, check_step=False), q0=q0)
     u, r = Q[-1, 0, IU], Q[-1, 0, IR]
     assert abs(Q[-1, 0, IU] - Q[-11, 0, IU]) < 1e-3  # quasi-steady: u drifts slowly, r follows fast
     L = a + b
@@ -192,8 +195,8 @@ def test_rk4_error_falls_16x_when_dt_halves():
     spec = load_spec(MODELS / "concic2.toml")
     model = Model(spec)
     inp = InputArrays(model, [spec.inputs])
-    ref = integrate(model, inp, 0.4, dt_s=1.25e-4, output_dt_s=0.4)[1][-1]
-    errs = [np.max(np.abs(integrate(model, inp, 0.4, dt_s=dt, output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
+    ref = integrate(model, inp, 0.4, options=AO(dt_s=1.25e-4), output_dt_s=0.4)[1][-1]
+    errs = [np.max(np.abs(integrate(model, inp, 0.4, options=AO(dt_s=dt), output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
     ratios = [errs[0] / errs[1], errs[1] / errs[2]]
     assert all(12 < k < 20 for k in ratios), (errs, ratios)
 
@@ -202,9 +205,9 @@ def test_adaptive_integrator_meets_its_tolerance():
     spec = load_spec(MODELS / "concic2.toml")
     model = Model(spec)
     inp = InputArrays(model, [spec.inputs])
-    ref = integrate(model, inp, 0.5, dt_s=1.25e-4, output_dt_s=0.5)[1][-1]
+    ref = integrate(model, inp, 0.5, options=AO(dt_s=1.25e-4), output_dt_s=0.5)[1][-1]
     for rtol in (1e-4, 1e-6):
-        q = integrate(model, inp, 0.5, method="rk45", rtol=rtol, atol=rtol * 1e-2, output_dt_s=0.5)[1][-1]
+        q = integrate(model, inp, 0.5, options=AO(method="rk45", rtol=rtol, atol=rtol * 1e-2), output_dt_s=0.5)[1][-1]
         # Global error stays within a small multiple of the local tolerance.
         assert np.max(np.abs(q - ref) / (np.abs(ref) + 1e-2)) < 20 * rtol
 
@@ -260,7 +263,7 @@ def test_inverse_kinematics_gives_zero_side_slip():
         lat = w["v_lat"][0][model.is_steered]
         assert np.max(np.abs(lat)) < 1e-12, name
         omega = np.array([ik["omega_radps"][n] for n in np.array(model.names)[model.is_steered]])
-        np.testing.assert_allclose(omega, w["v_long"][0][model.is_steered] / model.R[model.is_steered])
+        np.testing.assert_allclose(omega, w["v_long"][0][model.is_steered] / model.arr.R[model.is_steered])
 
 
 def test_inverse_kinematics_type_b_zero_side_slip():
@@ -311,7 +314,7 @@ def test_every_model_runs_its_thesis_inputs_without_nan(name):
 
 def test_path_motion_of_a_circle():
     """A circle of radius 2 m at 0.5 m/s: yaw rate 0.25 rad/s, and the IK angles of that turn."""
-    from agv_mj.kinematics import path_schedule
+    from agv_mj.vehicle.kinematics import path_schedule
 
     th = np.linspace(0.0, np.pi, 400)
     xy = np.column_stack([2.0 * np.sin(th), 2.0 * (1 - np.cos(th))])
@@ -339,7 +342,7 @@ def test_dynamic_load_model_shifts_load_rearwards_when_accelerating():
     sched = Schedule(current_A={"rl": Signal.constant(3.0), "rr": Signal.constant(3.0)})
     tr = run(spec, sched, 0.2, dt_s=4e-4)
     Fz = np.array([tr[f"{n}.F_z_N"][1] for n in ("rl", "rr", "front")])
-    from agv_mj import loads
+    from agv_mj.vehicle import loads
 
     static = loads.static_loads(spec)[[0, 1, 2]]  # spec order: rl, rr, front
     assert Fz.sum() == pytest.approx(spec.weight_N)

@@ -71,7 +71,7 @@ def test_missing_file_exit_code(tmp_path, capsys):
 
 
 def test_simulate_writes_a_trace_with_the_documented_columns(tmp_path, capsys):
-    from agv_mj.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
+    from agv_mj.formats.trace import BODY_COLUMNS, UNIT_COLUMNS, Trace
 
     out = tmp_path / "c2.npz"
     inputs = tmp_path / "in.toml"
@@ -93,7 +93,7 @@ def test_simulate_writes_a_trace_with_the_documented_columns(tmp_path, capsys):
     "extra,inputs_text,expect",
     [
         (["-o", "out.txt"], None, "valid choices: .csv, .npz"),
-        (["-o", "out.csv", "--duration", "-1"], None, "--duration -1.0: must be > 0"),
+        (["-o", "out.csv", "--duration", "-1"], None, "command line: --duration = -1.0: must be > 0"),
         (["-o", "out.csv", "--inputs", "in.toml"], '[inputs.current_A]\nlefft = { type = "step", after = 1.0 }\n', "inputs.current_A.lefft"),
         (["-o", "out.csv", "--inputs", "in.toml"], '[inputs.current_A]\nleft = { type = "stpe", after = 1.0 }\n', "valid choices: constant, step, ramp, table, sine"),
     ],

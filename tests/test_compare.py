@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 import subprocess
 import sys
 from pathlib import Path
@@ -10,12 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agv_mj.case import load_case
+from agv_mj.compare.case import load_case
 from agv_mj.cli import main
-from agv_mj.compare import run_check
+from agv_mj.compare.claims import run_check
 from agv_mj.errors import SpecError
 from agv_mj.testing import ParityError, assert_parity
-from agv_mj.trace import Trace
+from agv_mj.formats.case import Check
+from agv_mj.formats.trace import Trace
 
 ROOT = Path(__file__).parent.parent
 MODEL = (ROOT / "models" / "concic2.toml").as_posix()
@@ -132,17 +134,16 @@ def _trace(t, **cols):
 def test_check_kinds_on_known_signals(kind, y, tol, expected):
     t = np.linspace(0, 5, 501)
     tr = _trace(t, s=y(t))
-    c = {"claim": "c", "kind": kind, "signals": ("s",), "t_start_s": 0.0, "tol": tol, "holds": "yes", "reason": ""}
+    c = Check(claim="c", kind=kind, signals=("s",), tol=tol)
     assert run_check(c, tr, "analytic").passed is expected
 
 
 def test_check_larger():
     t = np.linspace(0, 1, 11)
     tr = _trace(t, a=2 * t, b=t, c=-1.5 * t)
-    c = {"claim": "c", "kind": "larger", "signals": ("a", "b", "c"), "t_start_s": 0.0, "tol": 0.0, "holds": "yes", "reason": ""}
+    c = Check(claim="c", kind="larger", signals=("a", "b", "c"))
     assert run_check(c, tr, "analytic").passed
-    c["signals"] = ("b", "a")
-    assert not run_check(c, tr, "analytic").passed
+    assert not run_check(replace(c, signals=("b", "a")), tr, "analytic").passed
 
 
 def test_pytest_plugin_collects_user_cases(tmp_path):
@@ -159,7 +160,7 @@ def test_pytest_plugin_collects_user_cases(tmp_path):
 
 def test_convergence_error_shrinks_with_the_step(tmp_path):
     """MuJoCo's longitudinal error (slip law tau = 2 dt, semi-implicit Euler) falls ~linearly with dt."""
-    from agv_mj.compare import convergence
+    from agv_mj.compare.run import convergence
 
     p = small_case(tmp_path)
     p.write_text(p.read_text().replace("duration_s = 0.3", "duration_s = 1.0"))

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from agv_mj.describe import counts, describe, format_text, kinematic_class
-from agv_mj.spec import load_spec, parse_spec
+from agv_mj.vehicle.describe import counts, describe, format_text, kinematic_class
+from agv_mj.vehicle.load import load_spec, parse_spec
 from helpers import caster, driving, steered, vehicle
 
 MODELS = Path(__file__).parent.parent / "models"

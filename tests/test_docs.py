@@ -1,17 +1,23 @@
-"""The spec reference page documents every field of the format."""
+"""The reference tables in docs/ are generated from the declarations and cover every field."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-from agv_mj.schema import documented_paths
+from agv_mj.formats.reference import declared_paths
+from agv_mj.formats.docs import stale
+from agv_mj.formats.vehicle import VehicleSpec
 
-DOC = Path(__file__).parent.parent / "docs" / "spec.md"
+DOCS = Path(__file__).parent.parent / "docs"
 
 
-def test_every_field_is_documented():
-    text = DOC.read_text()
+def test_generated_tables_are_current():
+    assert stale(DOCS) == [], "run: python -m agv_mj.formats.docs --write"
+
+
+def test_every_vehicle_field_is_in_the_reference():
+    text = (DOCS / "spec.md").read_text()
     documented = set(re.findall(r"`([A-Za-z_][A-Za-z0-9_.<>]*)`", text))
-    missing = sorted(p for p in documented_paths() if p not in documented)
+    missing = sorted(p for p in declared_paths(VehicleSpec) if p not in documented)
     assert not missing, f"docs/spec.md does not document: {missing}"

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agv_mj import loads
-from agv_mj.spec import GRAVITY_MPS2, parse_spec
+from agv_mj.vehicle import loads
+from agv_mj.formats.vehicle import GRAVITY_MPS2
+from agv_mj.vehicle.load import parse_spec
 from helpers import caster, driving, steered, vehicle
 
 M, H = 60.0, 0.3  # helpers.vehicle: mass 60 kg, CG height 0.3 m

@@ -8,17 +8,20 @@ import mujoco
 import numpy as np
 import pytest
 
-from agv_mj import loads, mujoco_engine
-from agv_mj.errors import EngineError
-from agv_mj.inputs import Schedule, Signal
-from agv_mj.mujoco_engine import LawOptions, Simulator, installed
-from agv_mj.mujoco_model import BuildOptions, build_spec, check_wheels_touch, compile_model
-from agv_mj.spec import GRAVITY_MPS2, load_spec, parse_spec
-from helpers import caster, driving, steered, vehicle
+from agv_mj.errors import EngineError, SpecError
+from agv_mj.formats.options import MujocoOptions
+from agv_mj.formats.signals import Schedule, Signal
+from agv_mj.formats.vehicle import GRAVITY_MPS2
+from agv_mj.mujoco.build import build_spec, check_wheels_touch, compile_model
+from agv_mj.mujoco.law import installed
+from agv_mj.mujoco.simulator import Simulator
+from agv_mj.vehicle import loads
+from agv_mj.vehicle.load import load_spec, parse_spec
+from helpers import caster, driving, mujoco_run, steered, vehicle
 
 MODELS = sorted((Path(__file__).parent.parent / "models").glob("*.toml"))
-FREE = BuildOptions(base="free")
-CONTACT = LawOptions(load="contact")
+FREE = dict(base="free", load="contact")
+PY = MujocoOptions(force_law="python")
 
 
 def site(m, d, name):
@@ -29,7 +32,7 @@ def site(m, d, name):
 def test_sites_sit_at_the_spec_points(path):
     spec = load_spec(path)
     for base in ("planar", "free"):
-        m = compile_model(spec, BuildOptions(base=base))
+        m = compile_model(spec, MujocoOptions(base=base))
         d = mujoco.MjData(m)
         for u in spec.units:
             if u.kind == "caster":
@@ -52,8 +55,8 @@ def three_wheel():
 def test_contact_loads_at_rest_sum_to_weight_and_match_statics(make):
     spec = make()
     assert not loads.is_statically_indeterminate(spec)
-    build = BuildOptions(base="free", timestep_s=2.5e-4)  # the 60 kg test vehicle is stiff (see check_step)
-    tr = mujoco_engine.simulate(spec, Schedule(), duration_s=0.5, build=build, law=CONTACT)
+    # the 60 kg test vehicle is stiff (see check_step)
+    tr = mujoco_run(spec, Schedule(), 0.5, timestep_s=2.5e-4, **FREE)
     Fz = np.array([tr[f"{u.name}.F_z_N"][-1] for u in spec.units])
     assert Fz.sum() == pytest.approx(spec.weight_N, rel=1e-3)
     np.testing.assert_allclose(Fz, loads.static_loads(spec), rtol=0.01)
@@ -77,7 +80,7 @@ def test_straight_line_matches_closed_form():
     sched = Schedule(current_A={"left": Signal.constant(I), "right": Signal.constant(I)})
     # Small eps so sat() is the sign of the closed form; a symmetric straight
     # start has no lateral dynamics, so the step-size check is waived.
-    tr = mujoco_engine.simulate(spec, sched, duration_s=1.0, law=LawOptions(v_eps_mps=1e-4, check_step=False))
+    tr = mujoco_run(spec, sched, 1.0, v_eps_mps=1e-4, check_step=False)
     expected = u_inf * (1 - np.exp(-tr["time_s"] / tau))
     assert np.max(np.abs(tr["u_mps"] - expected)) < 0.01 * u_inf
     # Pure rolling: wheel spin = u / R.
@@ -87,7 +90,7 @@ def test_straight_line_matches_closed_form():
 def test_commanded_steering_is_tracked():
     spec = load_spec(MODELS[1])  # concic3
     sched = Schedule(steer_rad={"front": Signal.step(0.2, time_s=0.1), "rear": Signal.constant(-0.1)})
-    tr = mujoco_engine.simulate(spec, sched, duration_s=0.6)
+    tr = mujoco_run(spec, sched, 0.6)
     assert tr["front.steer_rad"][-1] == pytest.approx(0.2, abs=2e-3)
     assert tr["rear.steer_rad"][-1] == pytest.approx(-0.1, abs=2e-3)
 
@@ -96,7 +99,7 @@ def test_trailing_caster_swings_round_to_the_direction_of_travel():
     units = [driving("l", 0.0, 0.25), driving("r", 0.0, -0.25), caster("c", -0.4, 0.0, trail=0.04, caster={"trail_m": 0.04, "initial_angle_rad": 1.5})]
     spec = parse_spec(vehicle(units))
     sched = Schedule(current_A={"l": Signal.constant(3.0), "r": Signal.constant(3.0)})
-    tr = mujoco_engine.simulate(spec, sched, duration_s=3.0)
+    tr = mujoco_run(spec, sched, 3.0)
     assert tr["c.steer_rad"][0] == pytest.approx(1.5)
     # Travel is straight ahead at the end: the caster trails along the body's x axis.
     assert abs(tr["c.steer_rad"][-1] - np.arctan2(tr["v_mps"][-1], tr["u_mps"][-1])) < 0.02
@@ -105,30 +108,30 @@ def test_trailing_caster_swings_round_to_the_direction_of_travel():
 
 def test_prescribed_loads_are_the_spec_loads():
     spec = load_spec(MODELS[0])  # concic2
-    tr = mujoco_engine.simulate(spec, None, duration_s=0.2)
+    tr = mujoco_run(spec, None, 0.2)
     for u, f in zip(spec.units, loads.static_loads(spec)):
         assert np.all(tr[f"{u.name}.F_z_N"] == f)
 
 
 def test_contact_loads_follow_the_motion_and_sum_to_weight():
     spec = load_spec(MODELS[1])
-    tr = mujoco_engine.simulate(spec, None, duration_s=1.0, build=FREE, law=CONTACT)
+    tr = mujoco_run(spec, None, 1.0, **FREE)
     total = sum(tr[f"{u.name}.F_z_N"][1:] for u in spec.units)
     np.testing.assert_allclose(total, spec.weight_N, rtol=0.02)
 
 
 def test_two_fresh_runs_are_identical():
     spec = load_spec(MODELS[1])
-    a = mujoco_engine.simulate(spec, None, duration_s=0.5, build=FREE, law=CONTACT)
-    b = mujoco_engine.simulate(spec, None, duration_s=0.5, build=FREE, law=CONTACT)
+    a = mujoco_run(spec, None, 0.5, **FREE)
+    b = mujoco_run(spec, None, 0.5, **FREE)
     for col in a.names:
         assert np.array_equal(a[col], b[col]), col
 
 
 def test_callback_is_restored_and_never_double_counted():
     spec = load_spec(MODELS[0])
-    sim = Simulator(spec, force_law="python")
-    other = Simulator(spec, force_law="python")
+    sim = Simulator(spec, options=PY)
+    other = Simulator(spec, options=PY)
     assert mujoco.get_mjcb_passive() is None
     with installed(sim.law):
         with pytest.raises(EngineError, match="already installed"):
@@ -149,7 +152,7 @@ def test_callback_is_restored_and_never_double_counted():
 
 def test_foreign_callback_is_not_replaced():
     spec = load_spec(MODELS[0])
-    sim = Simulator(spec, force_law="python")
+    sim = Simulator(spec, options=PY)
 
     def foreign(m, d):
         pass
@@ -165,8 +168,8 @@ def test_foreign_callback_is_not_replaced():
 
 
 def test_contact_load_needs_free_base():
-    with pytest.raises(EngineError, match="needs base = 'free'"):
-        mujoco_engine.simulate(load_spec(MODELS[0]), None, duration_s=0.1, law=CONTACT)
+    with pytest.raises(SpecError, match="needs base = 'free'"):
+        mujoco_run(load_spec(MODELS[0]), None, 0.1, load="contact")
 
 
 def test_wheel_that_does_not_reach_the_floor_is_reported():
@@ -178,8 +181,6 @@ def test_wheel_that_does_not_reach_the_floor_is_reported():
 
 
 def test_inclination_of_90_degrees_is_refused_before_mujoco():
-    from agv_mj.errors import SpecError
-
     doc = vehicle([steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2, "inclination_rad": 1.6}), driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)])
     with pytest.raises(SpecError, match="inclination_rad"):
         parse_spec(doc)
@@ -191,7 +192,7 @@ def test_type_b_column_keeps_true_geometry():
     units = [steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": 0.02, "column_length_m": 0.2, "inclination_rad": lam}),
              driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)]
     spec = parse_spec(vehicle(units))
-    tr = mujoco_engine.simulate(spec, Schedule(steer_rad={"f": Signal.constant(0.4)}), duration_s=0.5, build=BuildOptions(timestep_s=2.5e-4))
+    tr = mujoco_run(spec, Schedule(steer_rad={"f": Signal.constant(0.4)}), 0.5, timestep_s=2.5e-4)
     assert tr["f.steer_rad"][-1] == pytest.approx(np.arctan(np.cos(lam) * np.tan(0.4)), abs=3e-3)
 
 
@@ -199,7 +200,7 @@ def test_mjcf_loads_in_stock_mujoco(tmp_path):
     from agv_mj.cli import main
 
     out = tmp_path / "m.xml"
-    assert main(["mjcf", str(MODELS[1]), "-o", str(out), "--force-law", "none"]) == 0
+    assert main(["mjcf", str(MODELS[1]), "-o", str(out), "--law", "none"]) == 0
     text = out.read_text()
     assert "agv-mj wheel force law" in text and "plugin" not in text.split("-->")[1]
     m = mujoco.MjModel.from_xml_path(str(out))
@@ -211,7 +212,7 @@ def test_mjcf_loads_in_stock_mujoco(tmp_path):
 
 def test_simulate_engine_mujoco_writes_the_same_schema(tmp_path):
     from agv_mj.cli import main
-    from agv_mj.trace import Trace
+    from agv_mj.formats.trace import Trace
 
     a, b = tmp_path / "a.csv", tmp_path / "m.csv"
     assert main(["simulate", str(MODELS[0]), "--duration", "0.1", "-o", str(a)]) == 0
@@ -223,4 +224,4 @@ def test_too_long_step_for_the_tyre_damping_is_refused():
     from test_analytic import straight_vehicle
 
     with pytest.raises(EngineError, match="timestep_s = 0.002 s is too long"):
-        Simulator(straight_vehicle(), build=BuildOptions(timestep_s=2e-3))
+        Simulator(straight_vehicle(), options=MujocoOptions(timestep_s=2e-3))

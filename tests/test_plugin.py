@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -9,24 +10,30 @@ import numpy as np
 import pytest
 from mujoco import rollout
 
-from agv_mj import batch, plugin
-from agv_mj.mujoco_engine import LawOptions, Simulator, law_parameters
-from agv_mj.mujoco_model import BuildOptions, add_wheel_law_plugin, build_spec
-from agv_mj.spec import load_spec
+from agv_mj.analytic.run import simulate_batch as analytic_batch
+from agv_mj.formats.options import MujocoOptions
+from agv_mj.mujoco import plugin
+from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
+from agv_mj.mujoco.build import add_wheel_law_plugin, build_spec
+from agv_mj.mujoco.law import law_parameters
+from agv_mj.mujoco.simulator import Simulator
+from agv_mj.studies import sweep as sweeps
+from agv_mj.vehicle.load import load_spec
+from helpers import analytic_run, mujoco_run
 
 MODELS = Path(__file__).parent.parent / "models"
 CASES = [
-    ("concic2", BuildOptions(), LawOptions()),  # casters swinging, Coulomb side friction
-    ("concic3", BuildOptions(base="free"), LawOptions(load="contact")),  # contact loads cached after the solver
-    ("four_ds", BuildOptions(), LawOptions()),  # Type A offsets, steering servos
+    ("concic2", MujocoOptions()),  # casters swinging, Coulomb side friction
+    ("concic3", MujocoOptions(base="free", load="contact")),  # contact loads cached after the solver
+    ("four_ds", MujocoOptions()),  # Type A offsets, steering servos
 ]
 
 
-@pytest.mark.parametrize("name,build,law", CASES, ids=[c[0] for c in CASES])
-def test_plugin_equals_python_reference_at_every_step(name, build, law):
+@pytest.mark.parametrize("name,opts", CASES, ids=[c[0] for c in CASES])
+def test_plugin_equals_python_reference_at_every_step(name, opts):
     spec = load_spec(MODELS / f"{name}.toml")
-    sp = Simulator(spec, build=build, law=law, force_law="plugin")
-    sy = Simulator(spec, build=build, law=law, force_law="python")
+    sp = Simulator(spec, options=replace(opts, force_law="plugin"))
+    sy = Simulator(spec, options=replace(opts, force_law="python"))
     dp, dy = sp.initial_data(), sy.initial_data()
     with sy.stepping():
         for step in range(3000):
@@ -36,7 +43,7 @@ def test_plugin_equals_python_reference_at_every_step(name, build, law):
             sy.step(dy)
             err = max(np.max(np.abs(dp.qpos - dy.qpos)), np.max(np.abs(dp.qvel - dy.qvel)))
             assert err <= 1e-12, f"step {step}: max |plugin - python| = {err:.3g}"
-    if law.load == "contact":
+    if opts.load == "contact":
         np.testing.assert_array_equal(dp.plugin_state, sy.law.F_z)
         assert abs(dp.plugin_state.sum() - spec.weight_N) < 0.05 * spec.weight_N
 
@@ -51,15 +58,15 @@ def _run(sim, spec, steps=1500):
 
 def test_two_fresh_runs_are_bitwise_equal():
     spec = load_spec(MODELS / "concic3.toml")
-    build, law = BuildOptions(base="free"), LawOptions(load="contact")
-    a = _run(Simulator(spec, build=build, law=law), spec)
-    b = _run(Simulator(spec, build=build, law=law), spec)
+    opts = MujocoOptions(base="free", load="contact")
+    a = _run(Simulator(spec, options=opts), spec)
+    b = _run(Simulator(spec, options=opts), spec)
     assert np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel) and np.array_equal(a.plugin_state, b.plugin_state)
 
 
 def test_copy_and_reset_carry_the_plugin_state():
     spec = load_spec(MODELS / "concic3.toml")
-    sim = Simulator(spec, build=BuildOptions(base="free"), law=LawOptions(load="contact"))
+    sim = Simulator(spec, options=MujocoOptions(base="free", load="contact"))
     d = _run(sim, spec, 500)
     c = mujoco.MjData(sim.model)
     mujoco.mj_copyData(c, sim.model, d)
@@ -109,40 +116,37 @@ duration_s = 0.3
 "units.front.cornering_stiffness_N_per_rad" = [3000.0, 5000.0]
 """
     )
-    sw = batch.load_sweep(sw_file)
+    sw = sweeps.load_sweep(sw_file)
     assert len(sw.variants) == 4
-    from agv_mj import analytic, mujoco_engine
-
-    mb = batch.mujoco_batch(sw.specs, [s.inputs for s in sw.specs], 0.3, threads=2)
-    ab = batch.analytic_batch(sw.specs, [s.inputs for s in sw.specs], 0.3)
+    mb = mujoco_batch(sw.specs, [s.inputs for s in sw.specs], 0.3, threads=2)
+    ab = analytic_batch(sw.specs, [s.inputs for s in sw.specs], 0.3)
     for spec, m_tr, a_tr in zip(sw.specs, mb, ab):
-        ref = mujoco_engine.simulate(spec, duration_s=0.3)
+        ref = mujoco_run(spec, None, 0.3)
         for col in ref.names:
             assert np.array_equal(ref[col], m_tr[col]), col
-        aref = analytic.simulate(spec, duration_s=0.3)
+        aref = analytic_run(spec, None, 0.3)
         np.testing.assert_allclose(a_tr["u_mps"], aref["u_mps"], rtol=0, atol=1e-12)
-    rows = batch.run_sweep(sw, threads=2)
-    out = batch.write_table(rows, tmp_path / "r.csv")
+    rows = sweeps.run_sweep(sw, threads=2)
+    out = sweeps.write_table(rows, tmp_path / "r.csv")
     lines = out.read_text().splitlines()
     assert len(lines) == 1 + 8 and "final_X_m" in lines[0]
 
 
 def test_analytic_batch_of_inputs_matches_single_runs():
-    from agv_mj import analytic
-    from agv_mj.inputs import Schedule, Signal
+    from agv_mj.formats.signals import Schedule, Signal
 
     spec = load_spec(MODELS / "concic2.toml")
     scheds = [Schedule(current_A={"left": Signal.constant(i), "right": Signal.constant(1.0)}) for i in (0.8, 1.2, 1.6)]
-    trs = batch.analytic_batch([spec] * 3, scheds, 0.3)
+    trs = analytic_batch([spec] * 3, scheds, 0.3)
     for s, tr in zip(scheds, trs):
-        ref = analytic.simulate(spec, s, duration_s=0.3)
+        ref = analytic_run(spec, s, 0.3)
         np.testing.assert_allclose(tr["yaw_rad"], ref["yaw_rad"], rtol=0, atol=1e-12)
 
 
 def _spec_with(config_edit):
     spec = load_spec(MODELS / "concic2.toml")
     ms = build_spec(spec)
-    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4, LawOptions()), load="prescribed", v_eps_mps=0.05)
+    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05)
     cfg = dict(ms.plugins[0].config)
     config_edit(cfg)
     ms.plugins[0].config = cfg

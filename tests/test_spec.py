@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from agv_mj.errors import SpecError
-from agv_mj.spec import load_spec, parse_spec
+from agv_mj.vehicle.load import load_spec, parse_spec
 from helpers import caster, diff_drive, driving, steered, vehicle
 
 MODELS = sorted((Path(__file__).parent.parent / "models").glob("*.toml"))

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from agv_mj.cli import main
-from agv_mj.describe import kinematic_class
+from agv_mj.vehicle.describe import kinematic_class
 from agv_mj.errors import SpecError
-from agv_mj.spec import load_spec, parse_spec
-from agv_mj.urdf_import import import_urdf, to_toml
+from agv_mj.vehicle.load import load_spec, parse_spec
+from agv_mj.urdf.build import import_urdf, to_toml
 
 DATA = Path(__file__).parent / "data" / "urdf"
 ROOT = Path(__file__).parent.parent
@@ -190,10 +190,10 @@ def test_shipped_imported_models_are_what_the_importer_makes(tmp_path):
 
 
 def test_imported_turtlebot_runs_in_both_engines():
-    from agv_mj import analytic, mujoco_engine
+    from helpers import analytic_run, mujoco_run
 
     spec = load_spec(ROOT / "models" / "turtlebot3_burger.toml")
-    a = analytic.simulate(spec, duration_s=1.0)
-    m = mujoco_engine.simulate(spec, duration_s=1.0)
+    a = analytic_run(spec, None, 1.0)
+    m = mujoco_run(spec, None, 1.0)
     assert a["u_mps"][-1] > 0.05
     assert np.max(np.abs(a["u_mps"] - m["u_mps"])) < 0.01 * a["u_mps"][-1] + 2e-3

@@ -1,0 +1,129 @@
+"""Integrators of the analytic engine: classical RK4 and adaptive Dormand-Prince 5(4), over a batch."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agv_mj.errors import EngineError
+from agv_mj.formats.options import AnalyticOptions
+from agv_mj.vehicle import stability
+
+
+class InputArrays:
+    """Schedules evaluated as arrays ``(B, n)`` for a model (one schedule per batch member)."""
+
+    def __init__(self, model, schedules: list):
+        for sch in schedules:
+            for group, mask, what in (("current_A", model.is_driven, "driven"), ("voltage_V", model.is_driven, "driven"), ("steer_rad", model.is_steered, "steered")):
+                for name in getattr(sch, group):
+                    if name not in model.names or not mask[model.names.index(name)]:
+                        raise EngineError(f"inputs.{group}.{name}: no {what} unit of that name; {what} units: {', '.join(n for n, k in zip(model.names, mask) if k) or '(none)'}")
+        self.model = model
+        self.schedules = schedules
+        self.has_voltage = any(s.voltage_V for s in schedules)
+        self._last_t, self._last = None, None
+
+    def _eval(self, group: str, t: float) -> np.ndarray:
+        out = np.zeros((len(self.schedules), self.model.n))
+        for b, sch in enumerate(self.schedules):
+            for name, sig in getattr(sch, group).items():
+                out[b, self.model.names.index(name)] = float(sig(t))
+        return out
+
+    def at(self, t: float):
+        """``(steer, current, voltage or None)`` at time ``t`` (the last time is cached: RK4 asks twice)."""
+        if self._last_t != t:
+            volt = self._eval("voltage_V", t) if self.has_voltage else None
+            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt)
+            self._last_t = t
+        return self._last
+
+
+def rk4_step(model, q, t, dt, inputs: InputArrays):
+    """One classical RK4 step for the batch ``q`` (``(B, nstate)``)."""
+    f = lambda tt, qq: model.rhs(qq, *inputs.at(tt))  # noqa: E731
+    k1 = f(t, q)
+    k2 = f(t + dt / 2, q + dt / 2 * k1)
+    k3 = f(t + dt / 2, q + dt / 2 * k2)
+    k4 = f(t + dt, q + dt * k3)
+    return q + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+# Dormand-Prince 5(4) tableau.
+_DP_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1, 1])
+_DP_A = [
+    [],
+    [1 / 5],
+    [3 / 40, 9 / 40],
+    [44 / 45, -56 / 15, 32 / 9],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+]
+_DP_B5 = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+_DP_B4 = np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
+
+
+def _dp_step(f, t, q, dt):
+    ks = []
+    for i in range(7):
+        qi = q + dt * sum(a * k for a, k in zip(_DP_A[i], ks)) if i else q
+        ks.append(f(t + _DP_C[i] * dt, qi))
+    q5 = q + dt * sum(b * k for b, k in zip(_DP_B5, ks))
+    q4 = q + dt * sum(b * k for b, k in zip(_DP_B4, ks))
+    return q5, q5 - q4
+
+
+def check_rk4_step(model, options: AnalyticOptions) -> None:
+    """Refuse an RK4 step beyond the stability limit of the low-speed damping."""
+    if options.method == "rk4" and options.check_step:
+        problem = stability.check_step(options.dt_s, stability.stiffest_rate(model.arr, model.opt), stability.RK4_LIMIT, "dt_s")
+        if problem:
+            raise EngineError(problem + ", or the adaptive rk45")
+
+
+def integrate(model, inputs: InputArrays, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, q0=None, progress=None):
+    """Integrate the batch from ``q0`` (default: at rest) for ``duration_s``.
+
+    ``options.method``: ``"rk4"`` (fixed step ``dt_s``) or ``"rk45"``
+    (Dormand-Prince with error control: each step keeps
+    ``|err| <= atol + rtol |q|`` in every component; ``dt_s`` is the first
+    trial step). Returns ``(t, q)`` sampled every ``output_dt_s``: shapes
+    ``(k,)`` and ``(k, B, nstate)``. ``progress(frac)`` is called now and then.
+    """
+    check_rk4_step(model, options)
+    dt_s, rtol, atol = options.dt_s, options.rtol, options.atol
+    B = len(inputs.schedules)
+    q = model.initial_state(B) if q0 is None else np.array(q0, dtype=float).reshape(B, model.nstate)
+    n_out = int(round(duration_s / output_dt_s))
+    t_out = np.arange(n_out + 1) * output_dt_s
+    Q = np.empty((n_out + 1, B, model.nstate))
+    Q[0] = q
+    t = 0.0
+    f = lambda tt, qq: model.rhs(qq, *inputs.at(tt))  # noqa: E731
+    h = dt_s
+    for j in range(1, n_out + 1):
+        t_end = t_out[j]
+        if options.method == "rk4":
+            steps = max(1, int(round(output_dt_s / dt_s)))
+            hh = (t_end - t) / steps
+            for _ in range(steps):
+                q = rk4_step(model, q, t, hh, inputs)
+                t += hh
+        else:
+            while t < t_end - 1e-14:
+                hh = min(h, t_end - t)
+                q_new, err = _dp_step(f, t, q, hh)
+                scale = atol + rtol * np.maximum(np.abs(q), np.abs(q_new))
+                e = float(np.max(np.abs(err) / scale)) if q.size else 0.0
+                if e <= 1.0 or hh < 1e-10:
+                    t += hh
+                    q = q_new
+                h = hh * min(5.0, max(0.2, 0.9 * (e + 1e-16) ** -0.2))
+        t = float(t_end)
+        Q[j] = q
+        if not np.all(np.isfinite(q)):
+            raise EngineError(f"the state became non-finite at t = {t_end:.4g} s")
+        if progress is not None and (j % 50 == 0 or j == n_out):
+            progress(j / n_out)
+    return t_out, Q

@@ -1,0 +1,66 @@
+"""The ``agv-mj`` command line: one module per command.
+
+Every command checks its inputs and outputs first; a bad file or flag prints
+one line per problem on stderr and exits with status 2, writing nothing.
+Ctrl-C exits 130 with one line; a closed pipe ends quietly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+
+from agv_mj.errors import EngineError, SpecError
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+COMMANDS = ("describe", "simulate", "mjcf", "compare", "sweep", "import_urdf", "bench")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import importlib
+
+    from agv_mj.version import __version__
+
+    p = argparse.ArgumentParser(prog="agv-mj", description="Thesis AGV dynamics, analytic and in MuJoCo.")
+    p.add_argument("--version", action="version", version=f"agv-mj {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"agv_mj.cli.{name}").register(sub)
+    return p
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate) if hasattr(signal, "SIGTERM") else None
+    try:
+        return args.func(args)
+    except SpecError as e:
+        for p in e.problems:
+            print(f"error: {p}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except EngineError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted: nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # The reader went away (agv-mj ... | head): stop quietly, without Python's "Exception ignored" at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

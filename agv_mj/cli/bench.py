@@ -1,0 +1,35 @@
+"""``agv-mj bench``: benchmarks printing ratios measured in one run."""
+
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    from agv_mj.bench import MODELS
+
+    b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
+    b.add_argument("engine", choices=["analytic", "mujoco"], help="which engine to measure")
+    b.add_argument("--file", default=str(MODELS / "concic3.toml"), help="vehicle file of the analytic benchmark (default: CONCIC-3)")
+    b.add_argument("--batch", type=int, default=1024, help="batch size of the analytic benchmark (default: 1024)")
+    b.add_argument("--steps", type=int, default=200, help="steps per measurement (default: 200; MuJoCo: 50 times as many)")
+    b.add_argument("--comparer", action="store_true", help="(mujoco) also time the comparer on the thesis cases, Python callback vs plugin")
+    b.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from agv_mj.errors import Problem, SpecError
+
+    bad = [Problem("command line", flag, v, "must be >= 1") for flag, v in (("--batch", args.batch), ("--steps", args.steps)) if v < 1]
+    if bad:
+        raise SpecError(bad)
+    if args.engine == "analytic":
+        from agv_mj.bench.analytic import analytic
+
+        analytic(args.file, batch=args.batch, steps=args.steps)
+    else:
+        from agv_mj.bench import mujoco as bm
+
+        bm.mujoco_models(steps=args.steps * 50)
+        bm.rollout_threads()
+        if args.comparer:
+            bm.comparer()
+    return 0

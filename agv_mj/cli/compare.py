@@ -1,0 +1,58 @@
+"""``agv-mj compare``: a case on both engines; errors, claims, Rerun recording, figure, convergence."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+EXIT_TOLERANCE = 1
+
+
+def register(sub) -> None:
+    c = sub.add_parser("compare", help="run a case on both engines; errors, checks, Rerun recording, plot")
+    c.add_argument("case", help="comparison case TOML (compare/*.toml)")
+    c.add_argument("--save", metavar="OUT.rrd", help="write a Rerun recording (no viewer needed)")
+    c.add_argument("--spawn", action="store_true", help="open a Rerun viewer and stream to it")
+    c.add_argument("--connect", nargs="?", const="", metavar="URL", help="stream to a running Rerun viewer (default URL if none)")
+    c.add_argument("--plot", metavar="OUT.png", help="write a static figure of the key signals")
+    c.add_argument("--converge", action="store_true", help="also refine MuJoCo's time step and print the error table")
+    c.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from agv_mj.compare.case import load_case
+    from agv_mj.compare.report import format_convergence, format_report
+    from agv_mj.compare.run import compare, convergence
+    from agv_mj.formats.files import atomic_write, check_output, require_outputs
+
+    plot_suffixes = (".png", ".svg", ".pdf")
+    require_outputs(
+        check_output(args.save, flag="--save", suffixes=(".rrd",), inputs=[args.case]),
+        check_output(args.plot, flag="--plot", suffixes=plot_suffixes, inputs=[args.case]),
+    )
+    case = load_case(args.case)
+    result = compare(case)
+    print(format_report(result))
+    if args.save:
+        from agv_mj.compare import rerun_log
+
+        atomic_write(args.save, lambda tmp: rerun_log.write_recording(result, tmp))
+        print(f"wrote {args.save}")
+    if args.spawn or args.connect is not None:
+        from agv_mj.compare import rerun_log
+
+        rerun_log.stream_recording(result, spawn=args.spawn, connect=args.connect)
+    if args.plot:
+        from agv_mj.compare.plot import plot_comparison
+
+        print(f"wrote {plot_comparison(result, args.plot)}")
+    if args.converge:
+        rows = convergence(case)
+        print()
+        print("convergence: analytic at its case step against MuJoCo as the step (and the slip time constant) is refined")
+        print(format_convergence(rows))
+        if args.plot:
+            from agv_mj.compare.plot import plot_convergence
+
+            p = Path(args.plot)
+            print(f"wrote {plot_convergence(rows, p.with_name(p.stem + '_convergence' + p.suffix))}")
+    return 0 if result.ok else EXIT_TOLERANCE

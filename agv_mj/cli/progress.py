@@ -1,0 +1,26 @@
+"""A one-line progress bar on stderr, shown only on a terminal (quiet when piped)."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class ProgressBar:
+    """Call with the fraction done; shows the rate and the time left once the run takes a while."""
+
+    def __init__(self, label: str, stream=None):
+        self.label, self.stream = label, stream or sys.stderr
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.t0 = time.perf_counter()
+
+    def __call__(self, frac: float) -> None:
+        if not self.enabled:
+            return
+        n = int(30 * frac)
+        el = time.perf_counter() - self.t0
+        left = f", {el * (1 - frac) / frac:.0f} s left" if 0 < frac < 1 else ""
+        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%{left}   ")
+        if frac >= 1:
+            self.stream.write("\n")
+        self.stream.flush()

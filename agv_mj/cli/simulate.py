@@ -1,0 +1,44 @@
+"""``agv-mj simulate``: integrate one vehicle on either engine and write its trace."""
+
+from __future__ import annotations
+
+from agv_mj.cli.options import add_options, read_options
+from agv_mj.cli.progress import ProgressBar
+from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions, RunOptions
+
+
+def register(sub) -> None:
+    s = sub.add_parser("simulate", help="integrate a vehicle and write a trace")
+    s.add_argument("file", help="vehicle TOML file")
+    s.add_argument("--engine", default="analytic", choices=["analytic", "mujoco"], help="which engine (default: analytic)")
+    s.add_argument("--inputs", help="inputs TOML file with an [inputs] table (default: the vehicle file's own)")
+    s.add_argument("-o", "--output", required=True, help="trace file (.csv or .npz)")
+    add_options(s, RunOptions)
+    add_options(s, ModelOptions)
+    add_options(s, AnalyticOptions)
+    add_options(s, MujocoOptions)
+    s.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from agv_mj.formats.files import check_output, require_outputs
+    from agv_mj.formats.trace import SUFFIXES
+    from agv_mj.vehicle.load import load_inputs, load_spec
+
+    require_outputs(check_output(args.output, flag="-o", suffixes=SUFFIXES, inputs=[args.file, args.inputs]))
+    run_opts = read_options(RunOptions, args)
+    model_opts = read_options(ModelOptions, args)
+    spec = load_spec(args.file)
+    schedule = load_inputs(args.inputs, spec) if args.inputs else None
+    bar = ProgressBar(f"{spec.name} ({args.engine})")
+    if args.engine == "analytic":
+        from agv_mj.analytic.run import simulate
+
+        trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=read_options(AnalyticOptions, args), model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
+    else:
+        from agv_mj.mujoco.simulator import simulate
+
+        trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=read_options(MujocoOptions, args), model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
+    trace.write(args.output)
+    print(f"wrote {args.output}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
+    return 0

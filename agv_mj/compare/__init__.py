@@ -1,0 +1,1 @@
+"""Comparing the engines: cases, per-signal errors, the thesis's claims, reports, Rerun recordings and figures."""

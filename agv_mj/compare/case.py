@@ -1,0 +1,77 @@
+"""Loading a comparison case: the file's declaration, then the vehicle and the columns it names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from agv_mj.errors import Problem, SpecError
+from agv_mj.formats.case import CaseFile
+from agv_mj.formats.validate import did_you_mean, parse
+from agv_mj.formats.files import read_toml
+from agv_mj.formats.signals import Schedule
+from agv_mj.formats.trace import BODY_COLUMNS, UNIT_COLUMNS
+from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.vehicle.load import check_inputs_for, load_spec, schedule_in_iso
+
+
+@dataclass(frozen=True)
+class Case:
+    """A loaded comparison case (paths resolved, inputs checked against the vehicle)."""
+
+    file: CaseFile
+    path: Path
+    spec: VehicleSpec
+    schedule: Schedule
+    duration_s: float
+
+    name = property(lambda self: self.file.case.name)
+    description = property(lambda self: self.file.case.description)
+    output_dt_s = property(lambda self: self.file.case.output_dt_s)
+    model_options = property(lambda self: self.file.model)
+    analytic = property(lambda self: self.file.analytic)
+    mujoco = property(lambda self: self.file.mujoco)
+    signals = property(lambda self: self.file.signals)
+    final_pose = property(lambda self: self.file.final_pose)
+    checks = property(lambda self: self.file.checks)
+
+
+def trace_columns(spec: VehicleSpec) -> list[str]:
+    return list(BODY_COLUMNS) + [f"{u.name}.{c}" for u in spec.units for c in UNIT_COLUMNS]
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file. Raises :class:`SpecError` with every problem."""
+    path = Path(path)
+    file = str(path)
+    cf = parse(CaseFile, read_toml(path), file)
+    model_path = (path.parent / cf.case.model).resolve()
+    spec = load_spec_named(model_path, f"{file}: case.model")
+    if cf.case.dof is not None:
+        spec = replace(spec, dof=cf.case.dof)
+    problems: list[Problem] = []
+    schedule = spec.inputs
+    if cf.inputs is not None:
+        problems += check_inputs_for(spec, cf.inputs, file)
+        schedule = schedule_in_iso(cf.inputs, spec.source_frame)
+    if schedule is None:
+        problems.append(Problem(file, "inputs", None, f"is required: the vehicle file {model_path.name} has no [inputs] either"))
+    columns = trace_columns(spec)
+    for i, s in enumerate(cf.signals):
+        if s.name not in columns:
+            problems.append(Problem(file, f"signals[{i}].name", s.name, "is not a trace column", hint=did_you_mean(s.name, columns)))
+    for i, c in enumerate(cf.checks):
+        for sname in c.signals:
+            if sname not in columns:
+                problems.append(Problem(file, f"checks[{i}].signals", sname, "is not a trace column", hint=did_you_mean(sname, columns)))
+    if problems:
+        raise SpecError(problems)
+    duration = cf.case.duration_s or schedule.duration_s
+    return Case(file=cf, path=path, spec=spec, schedule=schedule, duration_s=duration)
+
+
+def load_spec_named(path: Path, what: str) -> VehicleSpec:
+    """:func:`load_spec`, a missing file reported with the field that named it."""
+    if not path.exists():
+        raise SpecError([Problem(str(path), "", None, f"file not found (named by {what})")])
+    return load_spec(path)

@@ -1,0 +1,1 @@
+"""Every file format and option: one typed declaration each, one validation layer, reading and writing."""

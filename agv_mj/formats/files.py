@@ -1,0 +1,122 @@
+"""Reading and writing files: TOML in and out, atomic writes, output checks made before any work.
+
+Every file agv-mj writes goes through :func:`atomic_write`: the content is
+written to a unique temporary file in the target folder and renamed into
+place, so a reader sees the old file or the new one, never half of one; the
+temporary file is removed on any failure or interrupt. :func:`check_output`
+says, before a command starts its work, whether an output path can be
+written at all (and is not one of the command's inputs).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import tomllib
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Callable, Iterable
+
+from agv_mj.errors import Problem, SpecError
+
+
+def read_toml(path: str | Path, *, what: str | None = None) -> dict:
+    """Parse a TOML file; a missing, unreadable or malformed file raises :class:`SpecError`.
+
+    ``what`` names where the path came from (``case.model``) in the message.
+    """
+    file = str(path)
+    where = f" (named by {what})" if what else ""
+    p = Path(path)
+    if p.is_dir():
+        raise SpecError([Problem(file, "", None, f"is a folder, not a file{where}")])
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError([Problem(file, "", None, f"file not found{where}")]) from None
+    except UnicodeDecodeError as e:
+        raise SpecError([Problem(file, "", None, f"is not UTF-8 text (byte {e.start}){where}")]) from None
+    except OSError as e:
+        raise SpecError([Problem(file, "", None, f"cannot be read: {e.strerror or e}{where}")]) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError([Problem(file, "", None, f"is not valid TOML: {e}")]) from None
+
+
+def toml_text(doc: dict, header: str = "") -> str:
+    """TOML of a document (tomli-w), with ``header`` as leading comment lines."""
+    import tomli_w
+
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    body = tomli_w.dumps(doc)
+    return ("\n".join(lines) + "\n\n" if lines else "") + body
+
+
+@contextmanager
+def _temporary_beside(path: Path):
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
+    """Call ``write(tmp)`` to fill a unique temporary file beside ``path``, then rename it into place.
+
+    On any exception (KeyboardInterrupt included) the temporary file is
+    removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    with _temporary_beside(path) as tmp:
+        write(tmp)
+        os.chmod(tmp, 0o644 & ~_umask())
+        os.replace(tmp, path)
+    return path
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) atomically."""
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def check_output(path: str | Path | None, *, flag: str, suffixes: Iterable[str] = (), inputs: Iterable[str | Path] = ()) -> list[Problem]:
+    """Problems that would stop ``path`` from being written: suffix, missing or unwritable folder, a folder in its place, an input."""
+    if path is None:
+        return []
+    p = Path(path)
+    file = str(p)
+    suffixes = tuple(suffixes)
+    if suffixes and p.suffix not in suffixes:
+        return [Problem("command line", flag, file, "output suffix is not supported", choices=suffixes)]
+    if p.is_dir():
+        return [Problem("command line", flag, file, "is a folder; give a file name")]
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        return [Problem("command line", flag, file, f"the folder {parent} does not exist")]
+    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        return [Problem("command line", flag, file, "cannot be written (permission denied)")]
+    for inp in inputs:
+        try:
+            if inp is not None and Path(inp).exists() and p.exists() and os.path.samefile(p, inp):
+                return [Problem("command line", flag, file, f"is an input of this command ({inp}); it would be overwritten")]
+        except OSError:
+            continue
+    return []
+
+
+def require_outputs(*problems_lists: list[Problem]) -> None:
+    """Raise one :class:`SpecError` with every output problem."""
+    problems = [p for ps in problems_lists for p in ps]
+    if problems:
+        raise SpecError(problems)

@@ -1,0 +1,82 @@
+"""Traces: the time series both engines write (same names, same units).
+
+A trace is a table with one row per output time. Columns (ISO 8855, SI):
+
+* ``time_s``; pose ``X_m``, ``Y_m``, ``yaw_rad``, ``roll_rad``;
+* body velocities at the body-frame origin ``u_mps``, ``v_mps``, ``p_radps``, ``r_radps``;
+* per unit ``<name>.slip_rad``, ``<name>.F_lat_N`` (across the wheel),
+  ``<name>.F_long_N`` (along the heading: the ground's force on the wheel,
+  i.e. drive minus rolling resistance minus what accelerates the wheel's spin),
+  ``<name>.F_z_N``, ``<name>.omega_radps`` (wheel spin), ``<name>.steer_rad``
+  (steering or caster angle relative to the body), ``<name>.current_A``.
+
+Files: ``.csv`` (header row of column names) or ``.npz`` (one array per column).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agv_mj.formats.files import atomic_write
+
+SUFFIXES = (".csv", ".npz")
+BODY_COLUMNS = ("time_s", "X_m", "Y_m", "yaw_rad", "roll_rad", "u_mps", "v_mps", "p_radps", "r_radps")
+UNIT_COLUMNS = ("slip_rad", "F_lat_N", "F_long_N", "F_z_N", "omega_radps", "steer_rad", "current_A")
+
+
+@dataclass(frozen=True)
+class Trace:
+    """Columns by name, each an array of shape ``(k,)``."""
+
+    columns: dict
+    units: tuple[str, ...]
+    engine: str = "analytic"
+
+    @classmethod
+    def from_arrays(cls, t, body: dict, per_unit: dict, units, engine: str) -> "Trace":
+        """A trace from body columns (``(k,)`` each) and per-unit columns (``(k, n)`` each, unit order)."""
+        cols = {"time_s": t, **{c: body[c] for c in BODY_COLUMNS[1:]}}
+        for i, name in enumerate(units):
+            for c in UNIT_COLUMNS:
+                cols[f"{name}.{c}"] = per_unit[c][:, i]
+        return cls(cols, tuple(units), engine)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.columns)
+
+    def write(self, path: str | Path) -> Path:
+        """Write ``.csv`` or ``.npz`` (by suffix), atomically: a failed write leaves no file."""
+        path = Path(path)
+        if path.suffix not in SUFFIXES:
+            raise ValueError(f"trace file {path}: suffix {path.suffix!r} is not supported; valid choices: {', '.join(SUFFIXES)}")
+
+        def write(tmp: Path) -> None:
+            if path.suffix == ".npz":
+                with open(tmp, "wb") as fh:
+                    np.savez(fh, **self.columns)
+            else:
+                data = np.column_stack([self.columns[c] for c in self.columns])
+                np.savetxt(tmp, data, delimiter=",", header=",".join(self.columns), comments="", fmt="%.9g")
+
+        return atomic_write(path, write)
+
+    @classmethod
+    def read(cls, path: str | Path) -> "Trace":
+        path = Path(path)
+        if path.suffix == ".npz":
+            with np.load(path) as z:
+                cols = {k: z[k] for k in z.files}
+        else:
+            with open(path) as fh:
+                header = fh.readline().strip().split(",")
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+            cols = {h: data[:, i] for i, h in enumerate(header)}
+        units = tuple(dict.fromkeys(k.split(".")[0] for k in cols if "." in k))
+        return cls(cols, units)

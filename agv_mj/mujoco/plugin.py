@@ -1,0 +1,76 @@
+"""Locate and load the native wheel-law plugin (``agv_mj.wheel_law``) once per process.
+
+The library is built from ``agv_mj/native/wheel_law.c`` by the package's
+build backend (scikit-build-core + CMake, ``CMakeLists.txt``) against the
+mujoco wheel's headers and ``libmujoco.so.4.0.0`` and installed as
+``agv_mj/_native/libagv_mj_wheel_law.so``.
+MuJoCo treats a second library registering the same plugin name as a fatal
+error, so :func:`load` checks whether the plugin is already registered (by
+compiling a one-body model that uses it) before loading anything.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import mujoco
+
+from agv_mj.errors import EngineError
+
+PLUGIN_NAME = "agv_mj.wheel_law"
+LIBRARY = "libagv_mj_wheel_law.so"
+ENV_VAR = "AGV_MJ_PLUGIN"
+
+_loaded: Path | None = None
+
+
+def library_path() -> Path | None:
+    """The built library: ``$AGV_MJ_PLUGIN``, else ``agv_mj/_native/`` in this package or on ``sys.path``."""
+    env = os.environ.get(ENV_VAR)
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent.parent / "_native" / LIBRARY
+    if here.exists():
+        return here
+    for entry in sys.path:
+        p = Path(entry) / "agv_mj" / "_native" / LIBRARY
+        if p.exists():
+            return p
+    return None
+
+
+def registered() -> bool:
+    """Whether a plugin named ``agv_mj.wheel_law`` is registered in this process.
+
+    Compiles a one-wheel model with an instance: MuJoCo refuses an unknown plugin.
+    """
+    s = mujoco.MjSpec()
+    b = s.worldbody.add_body(name="w")
+    b.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE)
+    b.add_geom(size=[0.1, 0, 0])
+    s.activate_plugin(PLUGIN_NAME)
+    p = s.add_plugin(name="probe", plugin_name=PLUGIN_NAME, active=True)
+    p.config = {"wheels": "w", "radius": "0.1", "cornering": "0", "k_cn": "0", "k1": "0", "k2": "0", "c_slip": "1", "fz": "0", "load": "prescribed", "v_eps": "0.05"}
+    try:
+        s.compile()
+        return True
+    except Exception:
+        return False
+
+
+def load() -> Path | None:
+    """Load the library if the plugin is not registered yet; returns its path (None if it was already there)."""
+    global _loaded
+    if _loaded is not None or registered():
+        return _loaded
+    path = library_path()
+    if path is None or not path.exists():
+        raise EngineError(
+            f"the native wheel-law plugin {LIBRARY} is not built: reinstall agv-mj (pip install -e .) so its build backend compiles it, "
+            f"or set {ENV_VAR} to the library; meanwhile --force-law python uses the Python callback"
+        )
+    mujoco.mj_loadPluginLibrary(str(path))
+    _loaded = path
+    return path

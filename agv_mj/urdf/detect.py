@@ -1,0 +1,154 @@
+"""Finding the wheel units in a URDF joint tree: wheels, steering joints above them, fixed supports.
+
+* wheel: a spin joint (continuous, or revolute over >= 2 pi) with a
+  horizontal axis whose child link has a cylinder collision along that axis
+  or a sphere collision; a mesh-only wheel needs ``radius_m`` from the overlay;
+* steering joint: a revolute/continuous joint with a vertical axis above
+  wheel(s) (through fixed joints only);
+* fixed support: a link on a ``fixed`` joint with a sphere, box or cylinder
+  collision touching the ground (ball and skid casters).
+
+Refused with the cause: omni wheels (roller joints, non-parallel fixed axes)
+and bases whose Gazebo plugin moves them holonomically (mecanum rollers not
+in the joints), unless the overlay accepts the plugin.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+from agv_mj.errors import Problem, SpecError
+from agv_mj.formats.validate import did_you_mean
+from agv_mj.urdf.parse import VERTICAL_TOL, Robot, collision_primitive
+
+HOLONOMIC_PLUGINS = ("force_based_move", "planar_move", "mecanum", "omni")
+
+
+def refuse_holonomic(robot: Robot, accept_plugin: bool) -> None:
+    """Omni bases (roller joints) and holonomic Gazebo plugins are refused."""
+    file = robot.file
+    rollers = [j.name for j in robot.joints if re.search(r"roller", j.name, re.I)]
+    if len(rollers) >= 3:
+        raise SpecError([Problem(file, "joints", None, f"has {len(rollers)} roller joints (e.g. {rollers[0]!r}): omni/mecanum wheels are not supported by the thesis's model (only fixed, steered and caster wheels)")])
+    holo = [p for p in robot.plugins if any(h in p.lower() for h in HOLONOMIC_PLUGINS)]
+    if holo and not accept_plugin:
+        raise SpecError(
+            [
+                Problem(
+                    file, "gazebo plugin", holo[0],
+                    "moves the base holonomically (x, y and yaw freely), which wheels without rollers cannot: this looks like a mecanum/omni base "
+                    "whose rollers are not in the URDF joints; such wheels are not supported",
+                    hint="if the wheels really are conventional, set accept_holonomic_plugin = true in the overlay",
+                )
+            ]
+        )
+
+
+def find_wheels(robot: Robot, overrides) -> list[dict]:
+    """Every wheel: joint, name, centre and axis in the root frame, radius, child link."""
+    problems, wheels = [], []
+    for j in robot.joints:
+        if not robot.is_spin(j):
+            continue
+        a = robot.axis_root(j)
+        if abs(a[2]) > VERTICAL_TOL:
+            continue
+        link = robot.link(j.child)
+        a_link = np.asarray(j.axis if j.axis is not None else [1.0, 0, 0], dtype=float)
+        prim = collision_primitive(link, a_link)
+        Tc = robot.T(j.child)
+        ovr = overrides.get(j.name)
+        radius_ovr = ovr.radius_m if ovr is not None else None
+        if prim is None or prim[0] in ("mesh", "box"):
+            if "wheel" not in (j.name + j.child).lower():
+                continue  # a roll joint of an arm, not a wheel
+            if radius_ovr is None:
+                problems.append(
+                    Problem(robot.file, f"joint {j.name!r}", None, f"looks like a wheel but its link {j.child!r} has no cylinder or sphere collision (mesh only): its radius is unknown", hint=f"give it in the overlay: [units.{j.name}] radius_m = ...")
+                )
+                continue
+            centre, radius, note = Tc[:3, 3], float(radius_ovr), f"{j.name}: radius {radius_ovr} m from the overlay (mesh-only wheel)"
+        else:
+            centre = (Tc @ np.r_[prim[2], 1.0])[:3]
+            radius, note = float(radius_ovr if radius_ovr is not None else prim[1]), None
+        wheels.append(dict(joint=j, name=j.name, centre=centre, radius=radius, axis=a / np.linalg.norm(a), link=j.child, note=note))
+    if problems:
+        raise SpecError(problems)
+    if not wheels:
+        raise SpecError([Problem(robot.file, "joints", None, "has no wheel: no continuous joint with a horizontal axis carries a cylinder or sphere collision")])
+    return wheels
+
+
+def ground_height(robot: Robot, wheels) -> float:
+    """Wheel centre minus radius, the same for every wheel (else refused)."""
+    grounds = np.array([w["centre"][2] - w["radius"] for w in wheels])
+    if np.ptp(grounds) > 0.01:
+        raise SpecError([Problem(robot.file, "wheels", [round(float(g), 4) for g in grounds], "do not stand on one ground plane (centre height minus radius differs by more than 1 cm)")])
+    return float(grounds.mean())
+
+
+def steering_joint_of(robot: Robot, w: dict, by_child: dict):
+    """The vertical revolute/continuous joint above wheel ``w`` (through fixed joints), or None."""
+    ln = w["joint"].parent
+    while ln in by_child:
+        jj = by_child[ln]
+        if jj.type in ("revolute", "continuous") and robot.is_vertical(jj):
+            return jj
+        if jj.type != "fixed":
+            return None
+        ln = jj.parent
+    return None
+
+
+def check_override_names(robot: Robot, wheels, overrides, overlay_file: str) -> None:
+    known = sorted({w["name"] for w in wheels} | {j.name for j in robot.joints})
+    problems = [Problem(overlay_file, f"units.{name}", None, "names no joint of this URDF", hint=did_you_mean(name, known)) for name in overrides if name not in known]
+    if problems:
+        raise SpecError(problems)
+
+
+def group_by_steering(robot: Robot, wheels) -> tuple[list[dict], dict[str, list]]:
+    """Fixed-axle wheels, and the wheels of each steering joint; non-parallel fixed axes are refused (omni)."""
+    by_child = robot.joint_of_child()
+    groups: dict[str, list] = {}
+    fixed = []
+    for w in wheels:
+        sj = steering_joint_of(robot, w, by_child)
+        if sj is None:
+            fixed.append(w)
+        else:
+            groups.setdefault(sj.name, []).append((sj, w))
+    if len(fixed) >= 2:
+        a0 = fixed[0]["axis"]
+        for w in fixed[1:]:
+            ang = math.acos(min(1.0, abs(float(np.dot(a0, w["axis"])))))
+            if ang > 0.2:
+                raise SpecError([Problem(robot.file, f"joint {w['name']!r}", round(ang, 3), "wheel axes are not parallel (an omni layout): omni wheels are not supported")])
+    return fixed, groups
+
+
+def find_supports(robot: Robot, wheels, ground: float) -> list[dict]:
+    """Fixed links touching the ground that carry no wheel: ball and skid casters."""
+    wheel_links = {ln for w in wheels for ln in robot.subtree_links(w["link"])}
+    carriers = {ln for w in wheels for ln in robot.ancestors(w["joint"].parent)}
+    supports = []
+    for j in robot.joints:
+        if j.type != "fixed" or j.child in wheel_links or j.child in carriers:
+            continue
+        prim = collision_primitive(robot.link(j.child), None)
+        if prim is None or prim[0] == "mesh":
+            continue
+        Tc = robot.T(j.child)
+        c = (Tc @ np.r_[prim[2], 1.0])[:3]
+        if prim[0] in ("sphere", "cylinder"):
+            # A fixed cylinder with a horizontal axis rolls on its rim (kobuki).
+            bottom, radius = c[2] - prim[1], prim[1]
+        else:
+            half_z = 0.5 * abs((Tc[:3, :3] @ np.asarray(prim[3]))[2])
+            bottom, radius = c[2] - half_z, max(half_z, 1e-3)
+        if abs(bottom - ground) < 0.01 and not any(np.hypot(*(c[:2] - w["centre"][:2])) < 1e-3 for w in wheels):
+            supports.append(dict(name=j.name, centre=c, radius=float(radius), kind=prim[0], link=j.child))
+    return supports
