@@ -68,7 +68,7 @@ def caster(name, x, y, *, trail=0.0, **kw):
 def vehicle(units, *, mass=60.0, load=None, **kw):
     d = {
         "name": "test",
-        "body": {"mass_kg": mass, "cg_height_m": 0.3, "yaw_inertia_kgm2": 5.0},
+        "body": {"mass_kg": mass, "cg_height_m": 0.3, "yaw_inertia_kgm2": 10.0},
         "units": copy.deepcopy(units),
     }
     if load is not None:

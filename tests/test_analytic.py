@@ -29,14 +29,31 @@ def run(spec, schedule, duration, **kw):
 # ------------------------------------------------------------------ regularisation
 
 
-def test_slip_angle_regularisation():
-    # Exactly 0 at rest (the thesis's 0/0), atan2 at speed within (eps/v)^2/2.
-    assert wheel_law.slip_angle(0.0, 0.0) == 0.0
-    v, lat = 2.0, 0.1
-    exact = math.atan2(lat, v)
-    assert wheel_law.slip_angle(v, lat) == pytest.approx(exact, rel=(0.05 / v) ** 2)
-    assert wheel_law.slip_angle(-v, lat) == pytest.approx(exact, rel=(0.05 / v) ** 2)  # reversing: still opposes v_lat
-    assert wheel_law.sat(0.0, 0.05) == 0.0 and wheel_law.sat(10.0, 0.05) == pytest.approx(1.0, abs=2e-5)
+def test_compact_regularisation_is_the_thesis_law_from_eps_on():
+    """The thesis's law: alpha = atan(v_lat / |v_long|), sign() for the Coulomb laws (eq. 3.29, 4.11-4.12)."""
+    eps = 0.05
+    for v in (eps, 0.12, 2.0, -0.3):
+        for lat in (0.0, 0.01, -0.2):
+            assert wheel_law.slip_angle(v, lat, eps) == math.atan(lat / abs(v))
+        assert wheel_law.sat(v, eps) == math.copysign(1.0, v)
+    # Well-posed and odd at rest, C1 at |x| = eps (value and slope meet).
+    assert wheel_law.slip_angle(0.0, 0.0, eps) == 0.0 and wheel_law.sat(0.0, eps) == 0.0
+    h = 1e-7
+    for f, exact in ((lambda x: wheel_law.soft_abs(x, eps), abs), (lambda x: wheel_law.sat(x, eps), lambda x: math.copysign(1.0, x))):
+        below, above = (f(eps - h) - f(eps - 2 * h)) / h, (exact(eps + 2 * h) - exact(eps + h)) / h
+        # The one-sided difference carries half the second derivative (3 / eps^2 for sat) times h.
+        assert f(eps - h) == pytest.approx(exact(eps), abs=2 * h) and below == pytest.approx(above, abs=1e-3)
+    assert wheel_law.rest_slopes("compact") == (2.0, 1.5)
+
+
+def test_smooth_regularisation_bias_is_the_stated_one():
+    """sqrt smoothing: relative bias (eps / v)^2 / 2 to first order, 8 % of sign() at 0.12 m/s with eps = 0.05 m/s."""
+    eps = 0.05
+    for v in (0.12, 0.5, 2.0):
+        bias = 1.0 - wheel_law.sat(v, eps, "smooth")
+        assert bias == pytest.approx(1.0 - v / math.sqrt(v * v + eps * eps))
+        assert bias == pytest.approx(0.5 * (eps / v) ** 2, rel=1.5 * (eps / v) ** 2)
+    assert 0.075 < 1.0 - wheel_law.sat(0.12, eps, "smooth") < 0.081
 
 
 def test_nan_input_is_reported():
@@ -151,7 +168,7 @@ def test_diff_drive_turn_radius_from_wheel_speeds():
     """
     spec = load_spec(MODELS / "concic2.toml")
     sched = Schedule(current_A={"left": Signal.constant(1.0), "right": Signal.constant(1.2)})
-    tr = run(spec, sched, 6.0, dt_s=1e-3)
+    tr = run(spec, sched, 6.0)
     wl, wr = tr["left.omega_radps"][-1], tr["right.omega_radps"][-1]
     R_kin = 0.26 * (wl + wr) / (wr - wl)
     X, Y = tr["X_m"][-100:], tr["Y_m"][-100:]
@@ -192,13 +209,27 @@ def test_mirror_symmetry():
 
 
 def test_rk4_error_falls_16x_when_dt_halves():
+    """Fourth order on a smooth stretch: CONCIC-3 (tyres only, no Coulomb law) moving above v_eps, before its steering steps."""
+    spec = load_spec(MODELS / "concic3.toml")
+    model = Model(spec)
+    inp = InputArrays(model, [spec.inputs])
+    q0 = model.initial_state(1)
+    q0[0, IU] = 0.5
+    run_ = lambda dt: integrate(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4, q0=q0)[1][-1]  # noqa: E731
+    ref = run_(1.25e-4)
+    errs = [np.max(np.abs(run_(dt) - ref)) for dt in (4e-3, 2e-3, 1e-3)]
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    assert all(12 < k < 20 for k in ratios), (errs, ratios)
+
+
+def test_rk4_converges_from_rest_through_the_blend():
+    """From rest the wheels cross |v| = v_eps, where the compact law is only C1: still at least third order."""
     spec = load_spec(MODELS / "concic2.toml")
     model = Model(spec)
     inp = InputArrays(model, [spec.inputs])
     ref = integrate(model, inp, 0.4, options=AO(dt_s=1.25e-4), output_dt_s=0.4)[1][-1]
-    errs = [np.max(np.abs(integrate(model, inp, 0.4, options=AO(dt_s=dt), output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
-    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
-    assert all(12 < k < 20 for k in ratios), (errs, ratios)
+    errs = [np.max(np.abs(integrate(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
+    assert all(errs[i] / errs[i + 1] > 6 for i in range(2)), errs
 
 
 def test_adaptive_integrator_meets_its_tolerance():
@@ -236,7 +267,7 @@ def test_steady_roll_angle_leans_out_of_the_turn():
     ms, hs, Cphi = 30.0, 0.25, 1500.0
     spec = roll_vehicle(ms)
     sched = Schedule(current_A={"rl": Signal.constant(3.0), "rr": Signal.constant(3.0)}, steer_rad={"front": Signal.constant(0.2)})
-    tr = run(spec, sched, 5.0, dt_s=5e-4)
+    tr = run(spec, sched, 5.0)
     u, r = tr["u_mps"][-1], tr["r_radps"][-1]
     assert r > 0  # left turn
     a_y = r * u  # steady: v' = 0
@@ -291,7 +322,7 @@ def test_inverse_kinematics_then_forward_keeps_slip_small():
         current_A={"front": Signal.constant(3.0), "rear": Signal.constant(3.0)},
         steer_rad={k: Signal.constant(float(v)) for k, v in ik["steer_rad"].items()},
     )
-    tr = run(spec, sched, 3.0, dt_s=4e-4)
+    tr = run(spec, sched, 3.0)
     u, r = tr["u_mps"][-1], tr["r_radps"][-1]
     assert u > 0.05
     assert r / u == pytest.approx(ratio, rel=0.03)
@@ -340,7 +371,7 @@ def test_dynamic_load_model_shifts_load_rearwards_when_accelerating():
     units = [caster("front", 0.5, 0.0), driving("rl", -0.3, 0.25), driving("rr", -0.3, -0.25)]
     spec = parse_spec(vehicle(units, load={"model": "dynamic"}))
     sched = Schedule(current_A={"rl": Signal.constant(3.0), "rr": Signal.constant(3.0)})
-    tr = run(spec, sched, 0.2, dt_s=4e-4)
+    tr = run(spec, sched, 0.2)
     Fz = np.array([tr[f"{n}.F_z_N"][1] for n in ("rl", "rr", "front")])
     from agv_mj.vehicle import loads
 

@@ -89,7 +89,7 @@ def test_rrd_verifies_with_the_rerun_cli(tmp_path):
     "edit,expect",
     [
         (lambda s: s.replace('name = "u_mps"', 'name = "u_mpss"'), "did you mean 'u_mps'"),
-        (lambda s: s.replace("max_abs = 1.0\n\n[[signals]]", "\n[[signals]]", 1), "needs at least one tolerance"),
+        (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "settles"\nsignals = ["u_mps"]\ntol = 0.01\n', "checks[0].threshold"),
         (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "grows"\nsignals = ["u_mps"]\nholds = "no"\n', "checks[0].reason"),
         (lambda s: s.replace("duration_s = 0.3", "duration_s = 0.3\ndurration = 1"), "did you mean 'duration_s'"),
         (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "bigger"\nsignals = ["u_mps"]\n', "valid choices: near_zero, settles, decays, grows, larger"),
@@ -160,11 +160,12 @@ def test_pytest_plugin_collects_user_cases(tmp_path):
 
 def test_convergence_error_shrinks_with_the_step(tmp_path):
     """MuJoCo's longitudinal error (slip law tau = 2 dt, semi-implicit Euler) falls ~linearly with dt."""
-    from agv_mj.compare.run import convergence
+    from agv_mj.compare.run import compare, convergence_rows
 
     p = small_case(tmp_path)
-    p.write_text(p.read_text().replace("duration_s = 0.3", "duration_s = 1.0"))
-    rows = convergence(load_case(p), timesteps=(1e-3, 5e-4, 2.5e-4), signals=("u_mps",))
+    p.write_text(p.read_text().replace("duration_s = 0.3", "duration_s = 1.0").replace("dof = 3", "dof = 3\n\n[mujoco]\ntimestep_s = 5e-4"))
+    rows = convergence_rows(compare(load_case(p)), signals=("u_mps",))
+    assert [r["timestep_s"] for r in rows] == [5e-4, 2.5e-4, 1.25e-4]
     e = [r["u_mps_rms"] for r in rows]
     assert e[0] > e[1] > e[2]
     assert e[0] / e[2] > 2.5

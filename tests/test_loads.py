@@ -111,3 +111,14 @@ def test_equal_and_shares():
     spec = parse_spec(vehicle(units, load={"model": "static", "shares": shares}))
     assert loads.static_loads(spec) == pytest.approx(W * np.array([0.3, 0.3, 0.2, 0.2]))
     assert loads.moment_residual(spec) == pytest.approx(np.zeros(3), abs=1e-9)
+
+
+def test_unloaded_wheel_is_exactly_zero_not_a_rounding_negative():
+    """Mass centre on the driving axle: statics give the caster 0 N, exactly (rounding gave -3.5e-13 N, which the plugin refuses)."""
+    from agv_mj.mujoco.simulator import Simulator
+
+    for x_c in (0.5, 0.37, 0.41):
+        spec = parse_spec(vehicle([driving("l", 0.0, 0.25), driving("r", 0.0, -0.25), caster("c", x_c, 0.0)], load={"model": "static"}))
+        F = loads.static_loads(spec)
+        assert F[2] == 0.0 and F.sum() == pytest.approx(W)
+        Simulator(spec).initial_data()  # the plugin takes fz = 0

@@ -56,7 +56,7 @@ def test_contact_loads_at_rest_sum_to_weight_and_match_statics(make):
     spec = make()
     assert not loads.is_statically_indeterminate(spec)
     # the 60 kg test vehicle is stiff (see check_step)
-    tr = mujoco_run(spec, Schedule(), 0.5, timestep_s=2.5e-4, **FREE)
+    tr = mujoco_run(spec, Schedule(), 0.5, **FREE)
     Fz = np.array([tr[f"{u.name}.F_z_N"][-1] for u in spec.units])
     assert Fz.sum() == pytest.approx(spec.weight_N, rel=1e-3)
     np.testing.assert_allclose(Fz, loads.static_loads(spec), rtol=0.01)
@@ -192,7 +192,7 @@ def test_type_b_column_keeps_true_geometry():
     units = [steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": 0.02, "column_length_m": 0.2, "inclination_rad": lam}),
              driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)]
     spec = parse_spec(vehicle(units))
-    tr = mujoco_run(spec, Schedule(steer_rad={"f": Signal.constant(0.4)}), 0.5, timestep_s=2.5e-4)
+    tr = mujoco_run(spec, Schedule(steer_rad={"f": Signal.constant(0.4)}), 0.5)
     assert tr["f.steer_rad"][-1] == pytest.approx(np.arctan(np.cos(lam) * np.tan(0.4)), abs=3e-3)
 
 

@@ -5,13 +5,15 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import re
+
 import mujoco
 import numpy as np
 import pytest
 from mujoco import rollout
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
-from agv_mj.formats.options import MujocoOptions
+from agv_mj.formats.options import ModelOptions, MujocoOptions
 from agv_mj.mujoco import plugin
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.mujoco.build import add_wheel_law_plugin, build_spec
@@ -23,35 +25,54 @@ from helpers import analytic_run, mujoco_run
 
 MODELS = Path(__file__).parent.parent / "models"
 CASES = [
-    ("concic2", MujocoOptions()),  # casters swinging, Coulomb side friction
-    ("concic3", MujocoOptions(base="free", load="contact")),  # contact loads cached after the solver
-    ("four_ds", MujocoOptions()),  # Type A offsets, steering servos
+    ("concic2", MujocoOptions(), ModelOptions()),  # casters swinging, Coulomb side friction
+    ("concic3", MujocoOptions(base="free", load="contact"), ModelOptions()),  # contact loads cached after the solver, ideal steering
+    ("four_ds", MujocoOptions(), ModelOptions(steering="servo", regularisation="smooth")),  # Type A offsets, steering servos
 ]
 
 
-@pytest.mark.parametrize("name,opts", CASES, ids=[c[0] for c in CASES])
-def test_plugin_equals_python_reference_at_every_step(name, opts):
+def _inputs(sim, spec, steps):
+    return sim.controls(spec.inputs, np.arange(steps + 1) * sim.model.opt.timestep)
+
+
+@pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
+def test_plugin_equals_python_reference_at_every_step(name, opts, model):
     spec = load_spec(MODELS / f"{name}.toml")
-    sp = Simulator(spec, options=replace(opts, force_law="plugin"))
-    sy = Simulator(spec, options=replace(opts, force_law="python"))
+    sp = Simulator(spec, options=replace(opts, force_law="plugin"), model_options=model)
+    sy = Simulator(spec, options=replace(opts, force_law="python"), model_options=model)
     dp, dy = sp.initial_data(), sy.initial_data()
+    ctrl, ideal = _inputs(sp, spec, 3000)
     with sy.stepping():
         for step in range(3000):
-            sp.set_inputs(dp, spec.inputs, dp.time)
-            sy.set_inputs(dy, spec.inputs, dy.time)
-            sp.step(dp)
-            sy.step(dy)
-            err = max(np.max(np.abs(dp.qpos - dy.qpos)), np.max(np.abs(dp.qvel - dy.qvel)))
-            assert err <= 1e-12, f"step {step}: max |plugin - python| = {err:.3g}"
+            for sim, d in ((sp, dp), (sy, dy)):
+                d.ctrl[:] = ctrl[step]
+                sim.set_ideal(sim.model, ideal[step])
+                sim.step(d)
+            assert np.array_equal(dp.qpos, dy.qpos) and np.array_equal(dp.qvel, dy.qvel), f"step {step}: max |plugin - python| = {np.max(np.abs(dp.qvel - dy.qvel)):.3g}"
     if opts.load == "contact":
         np.testing.assert_array_equal(dp.plugin_state, sy.law.F_z)
         assert abs(dp.plugin_state.sum() - spec.weight_N) < 0.05 * spec.weight_N
 
 
+@pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
+def test_compiled_run_equals_the_per_step_reference(name, opts, model):
+    """The whole run in mujoco.rollout chunks gives the trace of the per-step loop bit for bit, and so does the Python law."""
+    spec = load_spec(MODELS / f"{name}.toml")
+    sim = Simulator(spec, options=opts, model_options=model)
+    fast = sim.run(spec.inputs, 1.5)
+    ref = sim.run(spec.inputs, 1.5, reference=True)
+    py = Simulator(spec, options=replace(opts, force_law="python"), model_options=model).run(spec.inputs, 1.5)
+    for col in ref.names:
+        assert np.array_equal(fast[col], ref[col]), col
+        assert np.array_equal(py[col], ref[col]), col
+
+
 def _run(sim, spec, steps=1500):
     d = sim.initial_data()
-    for _ in range(steps):
-        sim.set_inputs(d, spec.inputs, d.time)
+    ctrl, ideal = _inputs(sim, spec, steps)
+    for k in range(steps):
+        d.ctrl[:] = ctrl[k]
+        sim.set_ideal(sim.model, ideal[k])
         sim.step(d)
     return d
 
@@ -71,9 +92,11 @@ def test_copy_and_reset_carry_the_plugin_state():
     c = mujoco.MjData(sim.model)
     mujoco.mj_copyData(c, sim.model, d)
     assert np.array_equal(c.plugin_state, d.plugin_state)
-    for _ in range(500):
+    ctrl, ideal = _inputs(sim, spec, 1000)
+    for k in range(500, 1000):
         for x in (d, c):
-            sim.set_inputs(x, spec.inputs, x.time)
+            x.ctrl[:] = ctrl[k]
+            sim.set_ideal(sim.model, ideal[k])
             sim.step(x)
     assert np.array_equal(c.qpos, d.qpos) and np.array_equal(c.plugin_state, d.plugin_state)
     mujoco.mj_resetData(sim.model, d)
@@ -82,7 +105,7 @@ def test_copy_and_reset_carry_the_plugin_state():
 
 def test_rollout_two_threads_equals_sequential_stepping():
     spec = load_spec(MODELS / "concic3.toml")
-    sim = Simulator(spec)
+    sim = Simulator(spec, model_options=ModelOptions(steering="servo"))
     m = sim.model
     d0 = sim.initial_data()
     sk = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -143,34 +166,65 @@ def test_analytic_batch_of_inputs_matches_single_runs():
         np.testing.assert_allclose(tr["yaw_rad"], ref["yaw_rad"], rtol=0, atol=1e-12)
 
 
-def _spec_with(config_edit):
+def _spec_with(config_edit, instance=0):
     spec = load_spec(MODELS / "concic2.toml")
     ms = build_spec(spec)
-    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05)
-    cfg = dict(ms.plugins[0].config)
+    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05, regularisation="compact")
+    cfg = dict(ms.plugins[instance].config)
     config_edit(cfg)
-    ms.plugins[0].config = cfg
+    ms.plugins[instance].config = cfg
     return ms
 
 
 @pytest.mark.parametrize(
     "edit,expect",
     [
-        (lambda c: c.update(radius="0.075 abc 0.06 0.06"), "attribute 'radius'"),
-        (lambda c: c.update(radius="0.075 -0.075 0.06 0.06"), "values must be > 0"),
-        (lambda c: c.update(cornering="1 2 3"), "'cornering' has 3 values but 'wheels' names 4"),
-        (lambda c: c.update(wheels="left_wheel nope_wheel rear_caster_wheel front_caster_wheel"), "no body named 'nope_wheel'"),
+        (lambda c: c.update(cornering="abc"), "attribute 'cornering' = \"abc\" is not a finite number"),
+        (lambda c: c.update(cornering="-4000"), "attribute 'cornering' = -4000 must be >= 0"),
+        (lambda c: c.update(tau_slip="0"), "attribute 'tau_slip' = 0 must be > 0"),
+        (lambda c: c.update(v_eps="1e-300"), "attribute 'v_eps' = 1e-300 must be >= 1e-09"),
+        (lambda c: c.update(v_eps="nan"), "attribute 'v_eps' = \"nan\" is not a finite number"),
+        (lambda c: c.update(v_eps=" ".join(["0.05"] * 60)), "attribute 'v_eps' = \"0.05 0.05"),  # once a stack overflow
         (lambda c: c.update(load="contactt"), "valid choices: prescribed, contact"),
-        (lambda c: c.pop("c_slip"), "attribute 'c_slip' is missing"),
+        (lambda c: c.update(regularisation="sqrt"), "valid choices: compact, smooth"),
+        (lambda c: c.pop("tau_slip"), "attribute 'tau_slip' is missing"),
         (lambda c: c.update(bogus="1"), "unrecognized attribute 'plugin:bogus'"),
-        (lambda c: c.update(v_eps="nan"), "attribute 'v_eps'"),
     ],
 )
 def test_bad_attribute_fails_the_load_naming_it(edit, expect):
     ms = _spec_with(edit)
-    with pytest.raises(ValueError, match=expect.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(expect)):
         m = ms.compile()
         mujoco.MjData(m)
+
+
+def test_instance_on_the_world_or_on_two_bodies_is_refused():
+    ms = _spec_with(lambda c: None)
+    ms.worldbody.plugin.name = "left_law"  # world and the left wheel share one instance
+    ms.worldbody.plugin.active = True
+    with pytest.raises(ValueError, match="instance 0 is on two bodies"):
+        mujoco.MjData(ms.compile())
+    ms = _spec_with(lambda c: None)
+    ms.body("left_wheel").plugin.active = False
+    ms.body("left_wheel").plugin.name = ""
+    ms.worldbody.plugin.name = "left_law"
+    ms.worldbody.plugin.active = True
+    with pytest.raises(ValueError, match="instance 0 is on the world body"):
+        mujoco.MjData(ms.compile())
+
+
+def test_radius_and_spin_inertia_are_read_from_the_model():
+    spec = load_spec(MODELS / "concic2.toml")
+    ms = build_spec(spec)
+    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05, regularisation="compact")
+    ms.geom("left_collision").size = [0.1, 0, 0]  # a wheel made larger in the model: the law follows it
+    m = ms.compile()
+    from agv_mj.mujoco.law import WheelLaw
+
+    law = WheelLaw(spec, m)
+    assert law.R[0] == 0.1 and law.R[1] == spec.units[1].radius_m
+    arm = spec.units[0].motor.rotor_inertia_kgm2 * spec.units[0].motor.gear_ratio ** 2
+    assert law.c_slip[0] == pytest.approx((spec.units[0].spin_inertia_kgm2 + arm) / 0.1**2 / 1e-3)
 
 
 def test_plugin_is_loaded_once():

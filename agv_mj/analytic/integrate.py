@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from agv_mj.errors import EngineError
@@ -39,13 +41,18 @@ class InputArrays:
         return self._last
 
 
-def rk4_step(model, q, t, dt, inputs: InputArrays):
-    """One classical RK4 step for the batch ``q`` (``(B, nstate)``)."""
+def just_before(t: float) -> float:
+    """The last double before ``t``: a step ending at ``t`` sees the inputs' left limit there (a jump at ``t`` starts the next step)."""
+    return float(np.nextafter(t, -np.inf))
+
+
+def rk4_step(model, q, t, dt, inputs: InputArrays, t_next: float | None = None):
+    """One classical RK4 step for the batch ``q`` (``(B, nstate)``) from ``t`` to ``t_next`` (default ``t + dt``)."""
     f = lambda tt, qq: model.rhs(qq, *inputs.at(tt))  # noqa: E731
     k1 = f(t, q)
     k2 = f(t + dt / 2, q + dt / 2 * k1)
     k3 = f(t + dt / 2, q + dt / 2 * k2)
-    k4 = f(t + dt, q + dt * k3)
+    k4 = f(just_before(t + dt if t_next is None else t_next), q + dt * k3)
     return q + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
@@ -68,18 +75,22 @@ def _dp_step(f, t, q, dt):
     ks = []
     for i in range(7):
         qi = q + dt * sum(a * k for a, k in zip(_DP_A[i], ks)) if i else q
-        ks.append(f(t + _DP_C[i] * dt, qi))
+        ks.append(f(just_before(t + dt) if _DP_C[i] == 1 else t + _DP_C[i] * dt, qi))
     q5 = q + dt * sum(b * k for b, k in zip(_DP_B5, ks))
     q4 = q + dt * sum(b * k for b, k in zip(_DP_B4, ks))
     return q5, q5 - q4
 
 
-def check_rk4_step(model, options: AnalyticOptions) -> None:
-    """Refuse an RK4 step beyond the stability limit of the low-speed damping."""
+def resolved(model, options: AnalyticOptions) -> AnalyticOptions:
+    """``options`` with the step chosen (the longest stable one) where none was given; a given RK4 step beyond the limit is refused."""
+    if options.dt_s is None:
+        rate = stability.stiffest_rate(model.arr, model.opt)
+        return replace(options, dt_s=stability.auto_step(rate, stability.RK4_LIMIT) if options.method == "rk4" else stability.BASE_STEP_S)
     if options.method == "rk4" and options.check_step:
         problem = stability.check_step(options.dt_s, stability.stiffest_rate(model.arr, model.opt), stability.RK4_LIMIT, "dt_s")
         if problem:
             raise EngineError(problem + ", or the adaptive rk45")
+    return options
 
 
 def integrate(model, inputs: InputArrays, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, q0=None, progress=None):
@@ -91,7 +102,7 @@ def integrate(model, inputs: InputArrays, duration_s: float, *, options: Analyti
     trial step). Returns ``(t, q)`` sampled every ``output_dt_s``: shapes
     ``(k,)`` and ``(k, B, nstate)``. ``progress(frac)`` is called now and then.
     """
-    check_rk4_step(model, options)
+    options = resolved(model, options)
     dt_s, rtol, atol = options.dt_s, options.rtol, options.atol
     B = len(inputs.schedules)
     q = model.initial_state(B) if q0 is None else np.array(q0, dtype=float).reshape(B, model.nstate)
@@ -99,28 +110,38 @@ def integrate(model, inputs: InputArrays, duration_s: float, *, options: Analyti
     t_out = np.arange(n_out + 1) * output_dt_s
     Q = np.empty((n_out + 1, B, model.nstate))
     Q[0] = q
+    # Steps end where an input jumps; an ideal steering jump re-matches the wheels' spin there.
+    jumps = np.array(sorted(set().union(*(s.jumps() for s in inputs.schedules))))
+    steer_jumps = set().union(*(s.jumps(("steer_rad",)) for s in inputs.schedules))
     t = 0.0
     f = lambda tt, qq: model.rhs(qq, *inputs.at(tt))  # noqa: E731
     h = dt_s
     for j in range(1, n_out + 1):
-        t_end = t_out[j]
+        t0, t_end = t, float(t_out[j])
+        inside = jumps[(jumps > t0) & (jumps < t_end)]
         if options.method == "rk4":
             steps = max(1, int(round(output_dt_s / dt_s)))
-            hh = (t_end - t) / steps
-            for _ in range(steps):
-                q = rk4_step(model, q, t, hh, inputs)
-                t += hh
+            marks = sorted({t0 + k * (t_end - t0) / steps for k in range(steps)} | set(inside.tolist()))
+            for k, t in enumerate(marks):
+                if t in steer_jumps and t > 0:
+                    q = model.steering_jump(q, inputs.at(just_before(t))[0], inputs.at(t)[0])
+                t_next = marks[k + 1] if k + 1 < len(marks) else t_end
+                q = rk4_step(model, q, t, t_next - t, inputs, t_next)
         else:
+            stops = [*inside.tolist(), t_end]
             while t < t_end - 1e-14:
-                hh = min(h, t_end - t)
+                if t in steer_jumps and t > 0:
+                    q = model.steering_jump(q, inputs.at(just_before(t))[0], inputs.at(t)[0])
+                stop = next(x for x in stops if x > t + 1e-14)
+                hh = min(h, stop - t)
                 q_new, err = _dp_step(f, t, q, hh)
                 scale = atol + rtol * np.maximum(np.abs(q), np.abs(q_new))
                 e = float(np.max(np.abs(err) / scale)) if q.size else 0.0
                 if e <= 1.0 or hh < 1e-10:
-                    t += hh
+                    t = stop if hh == stop - t else t + hh
                     q = q_new
                 h = hh * min(5.0, max(0.2, 0.9 * (e + 1e-16) ** -0.2))
-        t = float(t_end)
+        t = t_end
         Q[j] = q
         if not np.all(np.isfinite(q)):
             raise EngineError(f"the state became non-finite at t = {t_end:.4g} s")

@@ -2,32 +2,35 @@
 
 State per vehicle (ISO 8855, body frame origin below the mass centre)::
 
-    q = [X, Y, theta, phi, u, v, p, r, zeta_1..zeta_nc, zetadot_1..zetadot_nc]
+    q = [X, Y, theta, phi, u, v, p, r, psi_1..psi_k, psi'_1..psi'_k]
 
-(``phi``, ``p`` stay 0 below 4 DOF; ``v`` stays 0 at 2 DOF.) Accelerations
-solve ``M a = f`` with ``a = (u', v', p', r', zeta''_c)``: the thesis's
-``a_Q = A^-1 (B + D)`` (eq. 3.78) extended by
+(``phi``, ``p`` stay 0 below 4 DOF; ``v`` stays 0 at 2 DOF; ``psi_j`` are the
+angles that are states: free casters' swivel angles and, with servo
+steering, the steering angles.) The generalised accelerations
+``a = (u', v', p', r', psi''...)`` solve Kane's equations ``M a = f``
+(``docs/model.md``, equations of motion):
 
+* the rigid part (chassis, driving wheels, forks, sprung mass) with its mass
+  centre where :func:`agv_mj.vehicle.mass.mass_layout` puts it, each unit's
+  wheel mass at its moving wheel centre (``distributed``; the thesis lumps
+  them: ``unit_masses = "lumped"``) and each unit's inertia about its
+  steering axis turning with it;
 * the reflected rotor and wheel spin inertia ``(J N^2 + I_B) / R^2`` as an
-  added mass along each wheel's heading at its contact point (with pure
-  rolling ``omega = v_long / R``; it enters ``M``, not ``f``);
-* the second-order caster swivel: ``I_c (r' + zeta'') = -d F_c`` (moment of
-  the side force about the swivel axis); the yaw row carries the matching
-  ``I_c zeta''`` so angular momentum is conserved;
+  added mass along each wheel's heading (pure rolling ``omega = v_long / R``);
+* the contact forces at each contact point, their moments about the swivel
+  axes (a caster: ``-d F_c``), the steering servo torques;
 * 4 DOF roll of the sprung mass (eq. 3.14 rotated to ISO 8855)::
 
-      sum X = m (u' - r v) + m_s h_s r p
-      sum Y = m (v' + r u) - m_s h_s p'
       I_x p' - m_s h_s (v' + r u) - I_xz r' = m_s g h_s phi - C_phi phi - L_p p
-      sum N = I_z r' - I_xz p'
+
+  with ``-m_s h_s`` coupling v and p, ``-I_xz`` coupling p and r.
 
 Readings of the printed thesis (``docs/model.md``): direction angles from the
 general eq. 4.5-4.10 (not 5.1.6); caster side force along the caster's
 lateral axis against the slip of its contact point (not sign(zeta)); yaw
-moment ``sum (x F_y - y F_x)`` at each force's point of application; steering
-inputs are quasi-static (no steering-rate terms in the wheel velocities, as
-eq. 4.8); a Type B unit steers by its effective angle
-``atan(cos(lambda) tan(delta))``.
+moment ``sum (x F_y - y F_x)`` at each force's point of application; ideal
+steering is quasi-static (no steering-rate terms, as eq. 4.8); a Type B unit
+steers by its effective angle ``atan(cos(lambda) tan(delta))``.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import GRAVITY_MPS2, VehicleSpec
 from agv_mj.vehicle import loads, wheel_law
 from agv_mj.vehicle.arrays import VehicleArrays
-from agv_mj.vehicle.mass import mass_matrix
+from agv_mj.vehicle.mass import mass_matrix, partials
 
 # Index of the first few state entries.
 IX, IY, ITH, IPHI, IU, IV, IP, IR = range(8)
@@ -51,17 +54,17 @@ class Model:
     def __init__(self, spec: VehicleSpec, *, options: ModelOptions = ModelOptions()):
         self.spec = spec
         self.opt = options
-        self.arr = a = VehicleArrays(spec)
-        self.n, self.nc, self.names = a.n, a.nc, a.names
+        self.arr = a = VehicleArrays(spec, options)
+        self.n, self.nsw, self.names = a.n, a.nsw, a.names
         self.is_driven, self.is_steered, self.is_caster = a.is_driven, a.is_steered, a.is_caster
         self.dynamic = spec.load.model == "dynamic"
         self.P_transfer = loads.transfer_matrix(spec) if self.dynamic else None
-        self.nstate = NBODY + 2 * a.nc
+        self.nstate = NBODY + 2 * a.nsw
 
     def initial_state(self, batch: int | None = None) -> np.ndarray:
         """At rest at the origin, casters at their initial angles; shape ``(nstate,)`` or ``(batch, nstate)``."""
         q = np.zeros(self.nstate)
-        q[NBODY : NBODY + self.nc] = self.arr.zeta0
+        q[NBODY : NBODY + self.nsw] = self.arr.psi0[self.arr.sw_idx]
         return q if batch is None else np.tile(q, (batch, 1))
 
     # ------------------------------------------------------------- kinematics
@@ -75,79 +78,119 @@ class Model:
         a = self.arr
         B = q.shape[0]
         u, v, r = q[:, IU, None], q[:, IV, None], q[:, IR, None]
-        psi = a.headings(steer, q[:, NBODY : NBODY + self.nc])
-        zrate = np.zeros((B, self.n))
-        if self.nc:
-            zrate[:, a.caster_idx] = q[:, NBODY + self.nc :]
+        psi = a.headings(steer, q[:, NBODY : NBODY + self.nsw])
+        psidot = np.zeros((B, self.n))
+        if self.nsw:
+            psidot[:, a.sw_idx] = q[:, NBODY + self.nsw :]
         c, s = np.cos(psi), np.sin(psi)
         ox, oy, px, py = a.contact_points(c, s)
-        # Inertial velocity of P (body axes); a caster's arm turns at r + zeta'.
-        vx = u - r * py - zrate * oy
-        vy = v + r * px + zrate * ox
+        # Inertial velocity of P (body axes); a unit's arm turns at r + psi'.
+        vx = u - r * py - psidot * oy
+        vy = v + r * px + psidot * ox
         v_long = c * vx + s * vy
         v_lat = -s * vx + c * vy
-        return dict(psi=psi, c=c, s=s, px=px, py=py, v_long=v_long, v_lat=v_lat, speed=np.hypot(vx, vy), zrate=zrate)
+        return dict(psi=psi, c=c, s=s, ox=ox, oy=oy, px=px, py=py, v_long=v_long, v_lat=v_lat, speed=np.hypot(vx, vy), psidot=psidot)
 
     # ----------------------------------------------------------------- forces
 
-    def forces(self, w: dict, F_z: np.ndarray, current: np.ndarray, voltage: np.ndarray | None) -> dict:
-        """Contact forces along heading (``F_h``) and lateral (``F_n``), ``(B, n)``."""
+    def forces(self, w: dict, F_z: np.ndarray, current: np.ndarray, voltage: np.ndarray | None, steer: np.ndarray) -> dict:
+        """Contact forces along heading and lateral, ``(B, n)``, and the steering servo torques."""
         a = self.arr
-        eps = self.opt.v_eps_mps
-        alpha = wheel_law.slip_angle(w["v_long"], w["v_lat"], eps)
-        F_n = wheel_law.lateral_force(alpha, a.C_alpha) + wheel_law.coulomb_side_force(w["v_lat"], F_z, a.k_cn, eps)
-        F_roll = wheel_law.rolling_force(w["v_long"], w["speed"], F_z, a.k1, a.k2, eps)
+        eps, law = self.opt.v_eps_mps, self.opt.regularisation
+        alpha = wheel_law.slip_angle(w["v_long"], w["v_lat"], eps, law)
+        F_n = wheel_law.lateral_force(alpha, a.C_alpha) + wheel_law.coulomb_side_force(w["v_lat"], F_z, a.k_cn, eps, law)
+        F_roll = wheel_law.rolling_force(w["v_long"], w["speed"], F_z, a.k1, a.k2, eps, law)
         omega = w["v_long"] / a.R
         if voltage is not None:
             current = np.where(a.k_e > 0, wheel_law.voltage_to_current(voltage, omega, a.N, a.k_e, a.R_a), current)
         F_drive = np.where(
             a.is_driven,
-            wheel_law.motor_force(current, omega, a.R, a.K_T, a.N, a.D, a.T_f, self.opt.omega_eps_radps),
+            wheel_law.motor_force(current, omega, a.R, a.K_T, a.N, a.D, a.T_f, self.opt.omega_eps_radps, law),
             0.0,
         )
-        return dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current)
+        tau = wheel_law.servo_torque(a.effective_steer(steer), w["psi"], w["psidot"], a.kp, a.kv, a.tau_max)
+        return dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current, tau=tau)
 
     # -------------------------------------------------------------- dynamics
 
     def accelerations(self, q, steer, current, voltage=None, F_z=None):
-        """Solve ``M a = f``; returns ``(a, wheels, forces, F_z)``, ``a`` of shape ``(B, 4 + nc)``."""
+        """Solve ``M a = f``; returns ``(a, wheels, forces, F_z)``, ``a`` of shape ``(B, 4 + nsw)``."""
         ar = self.arr
         B = q.shape[0]
         w = self.wheels(q, steer)
         if F_z is None:
             F_z = np.broadcast_to(ar.F_static, (B, self.n))
-        fo = self.forces(w, F_z, current, voltage)
-        u, v, p, r, phi = q[:, IU], q[:, IV], q[:, IP], q[:, IR], q[:, IPHI]
-        c, s, px, py = w["c"], w["s"], w["px"], w["py"]
+        fo = self.forces(w, F_z, current, voltage, steer)
+        u, v, p, r, phi = q[:, IU, None], q[:, IV, None], q[:, IP], q[:, IR, None], q[:, IPHI]
+        c, s, px, py, ox, oy, psidot = w["c"], w["s"], w["px"], w["py"], w["ox"], w["oy"], w["psidot"]
+        E = partials(ar, px, py, ox, oy)
+        g = c[..., None] * E[:, :, 0, :] + s[..., None] * E[:, :, 1, :]
+        # Velocity part of the wheel centres' accelerations, and of the spin rate's rate (h . a + (r + psi') n . V).
+        spin = 2.0 * r * psidot + psidot**2
+        a0x = -r * v - r**2 * px - spin * ox
+        a0y = r * u - r**2 * py - spin * oy
+        a_l0 = c * a0x + s * a0y + (r + psidot) * w["v_lat"]
         F_h = fo["F_drive"] + fo["F_roll"]
-        F_n = fo["F_n"]
-        # Point where the spin added mass acts, and the velocity part of its acceleration.
-        qx, qy = ar.spin_points(px, py)
-        a0x = -r[:, None] * v[:, None] - r[:, None] ** 2 * qx
-        a0y = r[:, None] * u[:, None] - r[:, None] ** 2 * qy
-        psidot = r[:, None] + w["zrate"]
-        a_l0 = c * a0x + s * a0y + psidot * w["v_lat"] + np.where(ar.is_caster, psidot**2 * ar.d, 0.0)
-        F_h = F_h - ar.k_spin * a_l0
-        Fx = c * F_h - s * F_n
-        Fy = s * F_h + c * F_n
-        k = 4 + self.nc
-        f = np.zeros((B, k))
-        f[:, 0] = Fx.sum(1) + ar.m * r * v - ar.ms * ar.hs * r * p
-        f[:, 1] = Fy.sum(1) - ar.m * r * u
-        f[:, 2] = ar.ms * GRAVITY_MPS2 * ar.hs * phi - ar.Cphi * phi - ar.Lp * p + ar.ms * ar.hs * r * u
-        f[:, 3] = (px * Fy - py * Fx).sum(1)
-        if self.nc:
-            f[:, 4 + np.arange(self.nc)] = -ar.d[ar.caster_idx] * F_n[:, ar.caster_idx]
-        Jr = s * qx - c * qy
-        M = mass_matrix(ar.M0, ar.k_spin, c, s, Jr)
+        Fx = c * F_h - s * fo["F_n"]
+        Fy = s * F_h + c * fo["F_n"]
+        # Generalised forces: contacts, the wheels' own inertia, spin, the rigid part, roll, servos.
+        f = np.einsum("bnik,bni->bk", E, np.stack([Fx, Fy], axis=-1))
+        f -= np.einsum("n,bnik,bni->bk", ar.m_w, E, np.stack([a0x, a0y], axis=-1))
+        f -= np.einsum("n,bnk,bn->bk", ar.k_spin, g, a_l0)
+        r1, u1, v1 = r[:, 0], u[:, 0], v[:, 0]
+        Sx, Sy = ar.S_R
+        f[:, 0] += ar.m_R * r1 * v1 + r1**2 * Sx - ar.ms * ar.hs * r1 * p
+        f[:, 1] += -ar.m_R * r1 * u1 + r1**2 * Sy
+        f[:, 2] += ar.ms * GRAVITY_MPS2 * ar.hs * phi - ar.Cphi * phi - ar.Lp * p + ar.ms * ar.hs * r1 * u1
+        f[:, 3] += -r1 * (Sx * u1 + Sy * v1)
+        if self.nsw:
+            f[:, 4:] += fo["tau"][:, ar.sw_idx]
+        M = mass_matrix(ar, c, s, E)
         fr = ar.free
-        a = np.zeros((B, k))
+        a = np.zeros((B, ar.k))
         a[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], f[:, fr][..., None])[..., 0]
         # Longitudinal ground force on each wheel: drive and rolling resistance
-        # less what spins the wheel (and rotor) up, k (a_l0 + J a).
-        a_l = a_l0 + np.einsum("bni,bi->bn", np.stack([c, s, np.zeros_like(c), Jr], axis=-1), a[:, :4])
-        fo["F_ground_long"] = fo["F_drive"] + fo["F_roll"] - ar.k_spin * a_l
+        # less what spins the wheel (and rotor) up, k (a_l0 + g . a).
+        a_l = a_l0 + np.einsum("bnk,bk->bn", g, a)
+        fo["F_ground_long"] = F_h - ar.k_spin * a_l
         return a, w, fo, F_z
+
+    def steering_jump(self, q, steer_before, steer_after):
+        """The state after ideal steering angles jump: the wheels' spin is re-matched to the new headings.
+
+        The ground's impulse ``J`` along each new heading changes the vehicle's
+        generalised momentum by ``J g+`` and the spin's by ``-J``: with ``M`` the
+        mass matrix at the new headings, ``M w+ = M w- + sum k g+ (g- - g+) . w-``
+        (``g = h . E``, the spin point's velocity along the heading per speed).
+        MuJoCo's slip law applies the same impulse over its time constant.
+        """
+        a = self.arr
+        qs = q[:, NBODY : NBODY + self.nsw]
+        psi0, psi1 = a.headings(steer_before, qs), a.headings(steer_after, qs)
+        changed = np.any(psi0 != psi1, axis=0)
+        if not np.any(changed):
+            return q
+        w = np.zeros((q.shape[0], a.k))
+        w[:, :4] = q[:, IU : IR + 1]
+        w[:, 4:] = q[:, NBODY + self.nsw :]
+
+        def g_of(psi):
+            c, s = np.cos(psi), np.sin(psi)
+            ox, oy, px, py = a.contact_points(c, s)
+            E = partials(a, px, py, ox, oy)
+            return c, s, E, c[..., None] * E[:, :, 0, :] + s[..., None] * E[:, :, 1, :]
+
+        _, _, _, g0 = g_of(psi0)
+        c1, s1, E1, g1 = g_of(psi1)
+        M = mass_matrix(a, c1, s1, E1)
+        rhs = np.einsum("bkl,bl->bk", M, w) + np.einsum("n,bnk,bn->bk", a.k_spin * changed, g1, np.einsum("bnk,bk->bn", g0 - g1, w))
+        fr = a.free
+        w1 = w.copy()
+        w1[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], rhs[:, fr][..., None])[..., 0]
+        out = q.copy()
+        out[:, IU : IR + 1] = w1[:, :4]
+        out[:, NBODY + self.nsw :] = w1[:, 4:]
+        return out
 
     def loads_for(self, q, a):
         """Dynamic normal loads from the body accelerations ``a`` (``(B, n)``)."""
@@ -174,6 +217,6 @@ class Model:
         dq[:, ITH] = q[:, IR]
         dq[:, IPHI] = q[:, IP]
         dq[:, IU : IR + 1] = a[:, :4]
-        dq[:, NBODY : NBODY + self.nc] = q[:, NBODY + self.nc :]
-        dq[:, NBODY + self.nc :] = a[:, 4:]
+        dq[:, NBODY : NBODY + self.nsw] = q[:, NBODY + self.nsw :]
+        dq[:, NBODY + self.nsw :] = a[:, 4:]
         return dq

@@ -8,12 +8,12 @@ from agv_mj.formats.options import AnalyticOptions, ModelOptions
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import UNIT_COLUMNS, Trace
 from agv_mj.formats.vehicle import VehicleSpec
-from agv_mj.analytic.integrate import InputArrays, integrate
+from agv_mj.analytic.integrate import InputArrays, integrate, resolved
 from agv_mj.analytic.model import IP, IPHI, IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.vehicle.load import run_inputs
 
 
-def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.ndarray) -> Trace:
+def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.ndarray, meta: dict | None = None) -> Trace:
     """Evaluate the wheel quantities of the model at the sampled states ``Q`` (``(k, nstate)``)."""
     body = {"X_m": Q[:, IX], "Y_m": Q[:, IY], "yaw_rad": Q[:, ITH], "roll_rad": Q[:, IPHI], "u_mps": Q[:, IU], "v_mps": Q[:, IV], "p_radps": Q[:, IP], "r_radps": Q[:, IR]}
     per = {c: np.zeros((len(t), model.n)) for c in UNIT_COLUMNS}
@@ -27,7 +27,7 @@ def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.nd
         per["omega_radps"][j] = fo["omega"][0]
         per["steer_rad"][j] = w["psi"][0]
         per["current_A"][j] = fo["current"][0]
-    return Trace.from_arrays(t, body, per, model.names, "analytic")
+    return Trace.from_arrays(t, body, per, model.names, "analytic", meta)
 
 
 def simulate(
@@ -47,9 +47,10 @@ def simulate(
     """
     schedule, duration_s = run_inputs(spec, schedule, duration_s)
     model = Model(spec, options=model_options)
+    options = resolved(model, options)
     inputs = InputArrays(model, [schedule])
     t, Q = integrate(model, inputs, duration_s, options=options, output_dt_s=output_dt_s, progress=progress)
-    return trace_from_states(model, inputs, t, Q[:, 0, :])
+    return trace_from_states(model, inputs, t, Q[:, 0, :], {"dt_s": options.dt_s, "method": options.method})
 
 
 def simulate_batch(specs, schedules, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), model_options: ModelOptions = ModelOptions(), output_dt_s: float = 0.01, progress=None) -> list[Trace]:

@@ -5,6 +5,9 @@ from __future__ import annotations
 from agv_mj.cli.options import add_options, read_options
 from agv_mj.formats.options import ModelOptions, MujocoOptions
 
+# An exported model steers with position actuators: ideal steering needs agv-mj's runner.
+EXPORT_MODEL = ModelOptions(steering="servo")
+
 
 def register(sub) -> None:
     x = sub.add_parser("mjcf", help="write the generated MuJoCo model as MJCF")
@@ -15,7 +18,7 @@ def register(sub) -> None:
         help="declare the native wheel-law plugin instance (default), or write the bare model for stock MuJoCo",
     )
     add_options(x, MujocoOptions, skip=("force_law",))
-    add_options(x, ModelOptions)
+    add_options(x, ModelOptions, defaults=EXPORT_MODEL)
     x.set_defaults(func=run)
 
 
@@ -25,7 +28,7 @@ def run(args) -> int:
     from agv_mj.vehicle.load import load_spec
 
     require_outputs(check_output(args.output, flag="-o", suffixes=(".xml",), inputs=[args.file]))
-    text = mjcf(load_spec(args.file), read_options(MujocoOptions, args), force_law=args.law, model_options=read_options(ModelOptions, args))
+    text = mjcf(load_spec(args.file), read_options(MujocoOptions, args), force_law=args.law, model_options=read_options(ModelOptions, args, base=EXPORT_MODEL))
     write_text(args.output, text)
     print(f"wrote {args.output}")
     return 0

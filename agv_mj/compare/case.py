@@ -12,7 +12,7 @@ from agv_mj.formats.files import read_toml
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import BODY_COLUMNS, UNIT_COLUMNS
 from agv_mj.formats.vehicle import VehicleSpec
-from agv_mj.vehicle.load import check_inputs_for, load_spec, schedule_in_iso
+from agv_mj.vehicle.load import check_inputs_for, load_spec_with, schedule_in_iso
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,10 @@ class Case:
     final_pose = property(lambda self: self.file.final_pose)
     checks = property(lambda self: self.file.checks)
 
+    def variant_schedules(self) -> dict:
+        """The variants' schedules in ISO 8855 (written in the vehicle file's frame, like ``[inputs]``)."""
+        return {name: schedule_in_iso(s, self.spec.source_frame) for name, s in self.file.variants.items()}
+
 
 def trace_columns(spec: VehicleSpec) -> list[str]:
     return list(BODY_COLUMNS) + [f"{u.name}.{c}" for u in spec.units for c in UNIT_COLUMNS]
@@ -46,7 +50,7 @@ def load_case(path: str | Path) -> Case:
     file = str(path)
     cf = parse(CaseFile, read_toml(path), file)
     model_path = (path.parent / cf.case.model).resolve()
-    spec = load_spec_named(model_path, f"{file}: case.model")
+    spec = load_spec_with(model_path, cf.overrides, file, f"{file}: case.model")
     if cf.case.dof is not None:
         spec = replace(spec, dof=cf.case.dof)
     problems: list[Problem] = []
@@ -60,18 +64,16 @@ def load_case(path: str | Path) -> Case:
     for i, s in enumerate(cf.signals):
         if s.name not in columns:
             problems.append(Problem(file, f"signals[{i}].name", s.name, "is not a trace column", hint=did_you_mean(s.name, columns)))
+    for name, sched in cf.variants.items():
+        problems += check_inputs_for(spec, sched, file, prefix=f"variants.{name}")
     for i, c in enumerate(cf.checks):
         for sname in c.signals:
-            if sname not in columns:
-                problems.append(Problem(file, f"checks[{i}].signals", sname, "is not a trace column", hint=did_you_mean(sname, columns)))
+            variant, _, column = sname.rpartition(":")
+            if variant and variant not in cf.variants:
+                problems.append(Problem(file, f"checks[{i}].signals", sname, "names no variant", choices=tuple(cf.variants) or ("(none)",), hint=did_you_mean(variant, cf.variants)))
+            elif column not in columns:
+                problems.append(Problem(file, f"checks[{i}].signals", sname, "is not a trace column", hint=did_you_mean(column, columns)))
     if problems:
         raise SpecError(problems)
     duration = cf.case.duration_s or schedule.duration_s
     return Case(file=cf, path=path, spec=spec, schedule=schedule, duration_s=duration)
-
-
-def load_spec_named(path: Path, what: str) -> VehicleSpec:
-    """:func:`load_spec`, a missing file reported with the field that named it."""
-    if not path.exists():
-        raise SpecError([Problem(str(path), "", None, f"file not found (named by {what})")])
-    return load_spec(path)

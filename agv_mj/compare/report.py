@@ -1,27 +1,36 @@
-"""Text reports of a comparison and of a convergence study."""
+"""Reports of a comparison: text for people, a dictionary for machines."""
 
 from __future__ import annotations
 
+import math
+
+
+def _g(x: float, spec: str = ".3g") -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
 
 def format_report(r) -> str:
-    """The report of a :class:`agv_mj.compare.run.Result`: signal table, final pose, claims, verdict."""
+    """The report of a :class:`agv_mj.compare.run.Result`: the budget table, final pose, fixed bounds, claims, verdict."""
     c = r.case
-    fp = c.final_pose
     lines = [
-        f"case {c.name} ({c.path}): {c.spec.name}, {c.duration_s:g} s, analytic {c.analytic.method} dt {c.analytic.dt_s:g} s, "
-        f"MuJoCo {c.mujoco.base}/{c.mujoco.load} dt {c.mujoco.timestep_s:g} s "
+        f"case {c.name} ({c.path}): {c.spec.name}, {c.duration_s:g} s, analytic {c.analytic.method} dt {r.analytic.meta.get('dt_s', 0):g} s, "
+        f"MuJoCo {c.mujoco.base}/{c.mujoco.load} dt {r.mujoco.meta.get('dt_s', 0):g} s, refined to /2 and /4 for the budget "
         f"(wall {r.seconds['analytic']:.1f} s + {r.seconds['mujoco']:.1f} s)",
         "",
-        f"{'signal':<26} {'max |err|':>11} {'at t [s]':>9} {'RMS':>11} {'err/range':>10}  {'tolerance':<24} ok",
+        "error budget: MuJoCo's discretisation error at its step (from runs at dt, dt/2, dt/4) and what remains once it is extrapolated away;",
+        "a signal passes when what remains is within the documented modelling difference (+ the extrapolation's own uncertainty).",
+        "",
+        f"{'signal':<26} {'max |err|':>10} {'at t [s]':>8} {'RMS':>10} {'MuJoCo disc.':>12} {'order':>5} {'remains':>10} {'documented':>10} ok",
     ]
-    for s in r.signals:
-        lines.append(f"{s.name:<26} {s.max_abs:>11.4g} {s.t_max_s:>9.3f} {s.rms:>11.4g} {s.normalised:>10.3g}  {s.tolerance_text():<24} {'yes' if s.ok else 'NO'}")
-    tol = ", ".join(f"{k} {v:g}" for k, v in (("position", fp.position_m), ("yaw", fp.yaw_rad)) if v is not None)
-    lines.append(
-        f"{'final pose':<26} position {r.final_position_m:.4g} m, yaw {r.final_yaw_rad:.4g} rad"
-        + (f"  (tolerance {tol})" if tol else "")
-        + ("" if r.pose_ok else "  NO")
-    )
+    for b in r.budgets + r.pose:
+        lines.append(
+            f"{b.name:<26} {b.error:>10.3g} {b.t_max_s:>8.3f} {_g(b.rms):>10} {b.disc:>12.3g} {_g(b.order, '.2g'):>5} {b.limit:>10.3g} {b.model_difference:>10.3g} {'yes' if b.ok else 'NO'}"
+        )
+    notes = [(b.name, b.note) for b in r.budgets + r.pose if b.note]
+    if notes:
+        lines += ["", "documented modelling differences:"] + [f"  {n}: {t}" for n, t in notes]
+    if r.bounds:
+        lines += ["", "fixed bounds:"] + [f"  {s.name}: max {s.max_abs:.4g}, RMS {s.rms:.4g}, err/range {s.normalised:.3g}  ({s.tolerance_text()}) {'yes' if s.ok else 'NO'}" for s in r.bounds]
     if r.checks:
         lines += ["", "thesis claims:"]
         for k in r.checks:
@@ -38,12 +47,40 @@ def format_convergence(rows: list[dict], signals=("u_mps", "r_radps")) -> str:
     hdr = f"{'MuJoCo dt [s]':>14} {'tau_slip [s]':>13} " + " ".join(f"{s + ' RMS':>14} {s + ' max':>14}" for s in signals) + f" {'final pos [m]':>14}"
     out = [hdr]
     for r in rows:
-        if "error" in r:
-            out.append(f"{r['timestep_s']:>14g} {r['tau_slip_s']:>13g}  refused: {r['error']}")
-            continue
         out.append(
             f"{r['timestep_s']:>14g} {r['tau_slip_s']:>13g} "
             + " ".join(f"{r[s + '_rms']:>14.4g} {r[s + '_max']:>14.4g}" for s in signals)
             + f" {r['final_position_m']:>14.4g}"
         )
     return "\n".join(out)
+
+
+def _clean(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def to_dict(r) -> dict:
+    """Every signal's budget and verdict, the claims, the timings: JSON-ready (``agv-mj compare --json``)."""
+    c = r.case
+    sig = lambda b: {  # noqa: E731
+        "max_abs_error": b.error, "t_max_s": b.t_max_s, "rms_error": _clean(b.rms), "mujoco_discretisation": b.disc, "observed_order": _clean(b.order),
+        "remaining_difference": b.limit, "documented_difference": b.model_difference, "floor": b.floor, "tolerance": b.allowed,
+        "converges": b.converges, "ok": b.ok, "note": b.note,
+    }
+    return {
+        "case": c.name,
+        "file": str(c.path),
+        "vehicle": c.spec.name,
+        "duration_s": c.duration_s,
+        "analytic": {"method": c.analytic.method, "dt_s": r.analytic.meta.get("dt_s")},
+        "mujoco": {"base": c.mujoco.base, "load": c.mujoco.load, "dt_s": r.mujoco.meta.get("dt_s"), "tau_slip_s": r.mujoco.meta.get("tau_slip_s")},
+        "signals": {b.name: sig(b) for b in r.budgets},
+        "final_pose": {b.name: sig(b) for b in r.pose},
+        "bounds": {s.name: {"max_abs": s.max_abs, "rms": s.rms, "normalised": _clean(s.normalised), "ok": s.ok, "tolerance": s.tolerance_text()} for s in r.bounds},
+        "claims": [{"claim": k.claim, "engine": k.engine, "holds": k.passed, "expected": k.expected, "ok": k.ok, "detail": k.detail, "reason": k.reason} for k in r.checks],
+        "seconds": r.seconds,
+        "ok": r.ok,
+        "failures": r.failures(),
+    }

@@ -1,4 +1,10 @@
-"""Run a case on both engines, put them on one time base, measure the differences, check the claims."""
+"""Run a case on both engines, budget the differences, check the claims.
+
+MuJoCo runs at the case's step ``h`` and at ``h/2`` and ``h/4`` (the error
+budget, :mod:`agv_mj.compare.budget`); the analytic engine once at its step.
+Variants (``[variants.<name>]``) run once on each engine, for the claims
+across runs.
+"""
 
 from __future__ import annotations
 
@@ -8,11 +14,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from agv_mj.analytic import run as analytic_run
+from agv_mj.compare.budget import Budget, pose_budget, signal_budgets
 from agv_mj.compare.case import Case
 from agv_mj.compare.claims import CheckResult, run_check
 from agv_mj.compare.metrics import SignalResult, final_pose_errors, on_time_base, signal_errors
 from agv_mj.formats.trace import Trace
-from agv_mj.mujoco import simulator as mujoco_run
+from agv_mj.mujoco import build, simulator as mujoco_run
+
+REFINEMENTS = (1, 2, 4)  # MuJoCo runs at h / k
 
 
 @dataclass(frozen=True)
@@ -20,85 +29,92 @@ class Result:
     case: Case
     analytic: Trace
     mujoco: Trace
-    signals: tuple[SignalResult, ...]
+    refined: tuple[Trace, ...]  # MuJoCo at h/2, h/4
+    budgets: tuple[Budget, ...]
+    pose: tuple[Budget, Budget]
+    bounds: tuple[SignalResult, ...]  # signals with fixed bounds besides the budget
     checks: tuple[CheckResult, ...]
     final_position_m: float
     final_yaw_rad: float
-    pose_ok: bool
     seconds: dict
+    variants: dict  # name -> (analytic trace, MuJoCo trace)
+
+    @property
+    def pose_ok(self) -> bool:
+        return all(b.ok for b in self.pose)
 
     @property
     def ok(self) -> bool:
-        return self.pose_ok and all(s.ok for s in self.signals) and all(c.ok for c in self.checks)
+        return self.pose_ok and all(b.ok for b in self.budgets) and all(s.ok for s in self.bounds) and all(c.ok for c in self.checks)
 
     def failures(self) -> list[str]:
-        out = [
-            f"{s.name}: max error {s.max_abs:.4g} at t = {s.t_max_s:.3f} s (RMS {s.rms:.4g}, normalised {s.normalised:.3g}) exceeds {s.tolerance_text()}"
-            for s in self.signals
-            if not s.ok
-        ]
-        if not self.pose_ok:
-            fp = self.case.final_pose
-            out.append(f"final pose: position error {self.final_position_m:.4g} m, yaw error {self.final_yaw_rad:.4g} rad exceed position {fp.position_m}, yaw {fp.yaw_rad}")
+        out = []
+        for b in self.budgets + self.pose:
+            if not b.converges:
+                out.append(f"{b.name}: MuJoCo does not converge as its step is refined (order {b.order:.2g})")
+            elif not b.ok:
+                out.append(
+                    f"{b.name}: max error {b.error:.4g} at t = {b.t_max_s:.3f} s; once MuJoCo's discretisation ({b.disc:.3g}) is extrapolated away "
+                    f"{b.limit:.4g} remains, above the documented difference {b.model_difference:g} (+ {b.floor:.2g})"
+                )
+        out += [f"{s.name}: max error {s.max_abs:.4g} at t = {s.t_max_s:.3f} s (RMS {s.rms:.4g}, normalised {s.normalised:.3g}) exceeds {s.tolerance_text()}" for s in self.bounds if not s.ok]
         out += [f"check '{c.claim}' on {c.engine}: {c.detail}; expected {'to hold' if c.expected else 'not to hold'}" for c in self.checks if not c.ok]
         return out
 
 
-def run_analytic(case: Case) -> Trace:
-    return analytic_run.simulate(case.spec, case.schedule, duration_s=case.duration_s, options=case.analytic, model_options=case.model_options, output_dt_s=case.output_dt_s)
+def run_analytic(case: Case, schedule=None) -> Trace:
+    return analytic_run.simulate(
+        case.spec, schedule or case.schedule, duration_s=case.duration_s, options=case.analytic, model_options=case.model_options, output_dt_s=case.output_dt_s
+    )
 
 
-def run_mujoco(case: Case, *, timestep_s: float | None = None, tau_slip_s: float | None = None) -> Trace:
-    """The case's MuJoCo run (its step, and with it the slip time constant, may be overridden)."""
+def mujoco_step(case: Case) -> float:
+    """The case's MuJoCo step (given, or the longest stable one)."""
+    return build.resolved(case.spec, case.mujoco, case.model_options).timestep_s
+
+
+def run_mujoco(case: Case, schedule=None, *, timestep_s: float | None = None) -> Trace:
+    """The case's MuJoCo run; with ``timestep_s`` (and the slip time constant following it, 2 steps) refined."""
     opts = case.mujoco
     if timestep_s is not None:
-        opts = replace(opts, timestep_s=timestep_s, tau_slip_s=tau_slip_s)
-    return mujoco_run.simulate(case.spec, case.schedule, duration_s=case.duration_s, options=opts, model_options=case.model_options, output_dt_s=case.output_dt_s)
-
-
-def run_engines(case: Case) -> tuple[Trace, Trace, dict]:
-    """Both traces of ``case`` and the wall time of each."""
-    t0 = time.perf_counter()
-    a = run_analytic(case)
-    t1 = time.perf_counter()
-    m = run_mujoco(case)
-    t2 = time.perf_counter()
-    return a, m, {"analytic": t1 - t0, "mujoco": t2 - t1}
+        opts = replace(opts, timestep_s=timestep_s, tau_slip_s=None if opts.tau_slip_s is None else opts.tau_slip_s * timestep_s / mujoco_step(case))
+    return mujoco_run.simulate(
+        case.spec, schedule or case.schedule, duration_s=case.duration_s, options=opts, model_options=case.model_options, output_dt_s=case.output_dt_s
+    )
 
 
 def compare(case: Case) -> Result:
-    """Run both engines and evaluate the case."""
-    a, m, secs = run_engines(case)
-    sig = signal_errors(case.signals, a, m)
+    """Run both engines (MuJoCo refined twice) and evaluate the case."""
+    t0 = time.perf_counter()
+    a = run_analytic(case)
+    t1 = time.perf_counter()
+    h = mujoco_step(case)
+    ms = [run_mujoco(case, timestep_s=h / k) for k in REFINEMENTS]
+    t2 = time.perf_counter()
+    variants = {name: (run_analytic(case, s), run_mujoco(case, s)) for name, s in case.variant_schedules().items()}
+    t3 = time.perf_counter()
+    budgets = signal_budgets(case.signals, a, ms, case.schedule.jumps())
+    pose = pose_budget(case.final_pose, a, ms)
+    bounded = [s for s in case.signals if s.max_abs or s.rms or s.normalised]
+    bounds = signal_errors(bounded, a, ms[0])
     checks = []
     for c in case.checks:
-        for engine, tr in (("analytic", a), ("mujoco", m)):
+        for i, engine in enumerate(("analytic", "mujoco")):
             if c.engines in ("both", engine):
-                checks.append(run_check(c, tr, engine))
-    dpos, dyaw = final_pose_errors(a, m)
-    fp = case.final_pose
-    pose_ok = (fp.position_m is None or dpos <= fp.position_m) and (fp.yaw_rad is None or dyaw <= fp.yaw_rad)
-    return Result(case, a, m, sig, tuple(checks), dpos, dyaw, pose_ok, secs)
+                traces = {"": (a, ms[0])[i], **{n: v[i] for n, v in variants.items()}}
+                checks.append(run_check(c, traces, engine))
+    dpos, dyaw = final_pose_errors(a, ms[0])
+    secs = {"analytic": t1 - t0, "mujoco": t2 - t1, "variants": t3 - t2}
+    return Result(case, a, ms[0], tuple(ms[1:]), budgets, pose, bounds, tuple(checks), dpos, dyaw, secs, variants)
 
 
-def convergence(case: Case, timesteps=(2e-3, 1e-3, 5e-4, 2.5e-4), signals=("u_mps", "r_radps")) -> list[dict]:
-    """Errors as MuJoCo's time step (and with it the slip time constant, 2 steps) shrinks.
-
-    The analytic trace is computed once at the case's step. Returns rows of
-    ``{"timestep_s", "tau_slip_s", <signal>_rms, <signal>_max, "final_position_m"}``.
-    """
-    from agv_mj.errors import EngineError
-
-    a = run_analytic(case)
+def convergence_rows(result: Result, signals=("u_mps", "r_radps")) -> list[dict]:
+    """Errors against the analytic trace at MuJoCo's steps h, h/2, h/4 (the runs of the budget)."""
+    a = result.analytic
+    t = a["time_s"]
     rows = []
-    for dt in timesteps:
-        try:
-            m = run_mujoco(case, timestep_s=dt, tau_slip_s=2 * dt)
-        except EngineError as e:  # a step beyond the stability limit is reported, not fatal
-            rows.append({"timestep_s": dt, "tau_slip_s": 2 * dt, "error": str(e)})
-            continue
-        row = {"timestep_s": dt, "tau_slip_s": 2 * dt}
-        t = a["time_s"]
+    for m in (result.mujoco, *result.refined):
+        row = {"timestep_s": m.meta["dt_s"], "tau_slip_s": m.meta["tau_slip_s"]}
         for s in signals:
             e = a[s] - on_time_base(t, m, s)
             row[f"{s}_rms"] = float(np.sqrt(np.mean(e**2)))

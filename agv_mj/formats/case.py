@@ -9,13 +9,13 @@ final-pose tolerances, and the thesis's qualitative claims as checks
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Mapping
 
-from agv_mj.formats.declare import decl
+from agv_mj.formats.declare import Scalar, decl
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions, RunOptions
 from agv_mj.formats.signals import Schedule
 
-CHECK_KINDS = ("near_zero", "settles", "decays", "grows", "larger")
+CHECK_KINDS = ("near_zero", "settles", "decays", "grows", "larger", "ordered", "oscillates")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -30,30 +30,45 @@ class CaseHeader(RunOptions):
 
 @dataclass(frozen=True, kw_only=True)
 class SignalTolerance:
-    """A compared signal (a trace column) and its tolerances."""
+    """A compared signal (a trace column): its tolerance is the error budget, optionally with fixed bounds besides.
+
+    The budget: MuJoCo's discretisation error at its step, estimated from runs
+    at dt, dt/2 and dt/4, plus ``model_difference``, the documented
+    difference between the two engines' models (0 where they model the same
+    vehicle). The engines pass when what remains once the discretisation is
+    extrapolated away stays within the documented difference.
+    """
 
     name: str = decl(doc="Trace column, e.g. u_mps or front.slip_rad.")
-    max_abs: float | None = decl(None, doc="Largest allowed |analytic - mujoco| over the run.", gt=0)
-    normalised: float | None = decl(None, doc="Largest allowed max error / range of the analytic signal.", gt=0)
-    rms: float | None = decl(None, doc="Largest allowed RMS of the error (for signals whose max error sits in a known transient).", gt=0)
-    note: str = decl("", doc="Why this tolerance / what remains different.")
+    model_difference: float = decl(0.0, ge=0, doc="Largest documented |analytic - MuJoCo| that remains as MuJoCo's step goes to 0 (0: the same model in both).")
+    note: str = decl("", doc="What the documented modelling difference is and where its size comes from (required when it is not 0).")
+    max_abs: float | None = decl(None, doc="Optional fixed bound on max |analytic - mujoco| over the run.", gt=0)
+    normalised: float | None = decl(None, doc="Optional fixed bound on max error / range of the analytic signal.", gt=0)
+    rms: float | None = decl(None, doc="Optional fixed bound on the RMS of the error.", gt=0)
 
     def check(self):
-        if self.max_abs is None and self.normalised is None and self.rms is None:
-            return [((), None, "needs at least one tolerance: max_abs, normalised or rms")]
+        if self.model_difference > 0 and not self.note:
+            return [(("note",), None, "is required when model_difference > 0: say what differs and where the number comes from")]
         return []
 
 
 @dataclass(frozen=True, kw_only=True)
 class Check:
-    """A qualitative claim of the thesis, checked on a trace."""
+    """A qualitative claim of the thesis, checked on a trace (or, with ``variant:column`` signals, across runs)."""
 
     claim: str = decl(doc="The claim in words, with its place in the thesis.")
-    kind: Literal["near_zero", "settles", "decays", "grows", "larger"] = decl(doc="The test applied.")
-    signals: tuple[str, ...] = decl(doc="Trace columns the check reads.")
+    kind: Literal["near_zero", "settles", "decays", "grows", "larger", "ordered", "oscillates"] = decl(
+        doc="near_zero: max |.| <= tol; settles: the last 10 % of the window varies by <= tol; decays: late mean |.| <= tol x peak; "
+        "grows: each quarter of the window has a larger mean |.| than the one before and end / start >= tol; "
+        "larger: the first signal's peak |.| >= (1 + tol) x every other's; ordered: the signals' peaks |.| increase along the list; "
+        "oscillates: the signal's rate changes sign at least tol times in the window."
+    )
+    signals: tuple[str, ...] = decl(doc="Trace columns the check reads; `name:column` reads the run of the variant `name`.")
+    of: Literal["value", "rate"] = decl("value", doc="Check the signal itself or its rate of change (d/dt, e.g. accelerations from velocities).")
     t_start_s: float = decl(0.0, doc="Start of the window.", ge=0)
     t_end_s: float | None = decl(None, doc="End of the window (default: end of run).", gt=0)
-    tol: float = decl(0.0, doc="Tolerance of the test.", ge=0)
+    tol: float = decl(0.0, doc="The threshold of the test (see kind).", ge=0)
+    threshold: str = decl("", doc="Why the threshold has this value (required when tol is not 0).")
     holds: Literal["yes", "no"] = decl("yes", doc="Whether the claim holds in agv-mj's model.")
     reason: str = decl("", doc="Why a claim does not hold (required with holds = no).")
     engines: Literal["both", "analytic", "mujoco"] = decl("both", doc="Which traces the check runs on.")
@@ -62,7 +77,9 @@ class Check:
         out = []
         if self.holds == "no" and not self.reason:
             out.append((("reason",), None, 'is required when holds = "no": say why the claim does not hold'))
-        need = 2 if self.kind == "larger" else 1
+        if self.tol != 0 and not self.threshold:
+            out.append((("threshold",), None, "is required when tol is not 0: say why the threshold has this value"))
+        need = 2 if self.kind in ("larger", "ordered") else 1
         if len(self.signals) < need:
             out.append((("signals",), list(self.signals), f"kind {self.kind} needs at least {need} signals"))
         if self.t_end_s is not None and not self.t_end_s > self.t_start_s:
@@ -72,10 +89,16 @@ class Check:
 
 @dataclass(frozen=True, kw_only=True)
 class FinalPose:
-    """Tolerances on the final pose."""
+    """The final pose, held to its error budget like a signal."""
 
-    position_m: float | None = decl(None, doc="Largest distance between the final positions.", gt=0)
-    yaw_rad: float | None = decl(None, doc="Largest difference of the final yaw.", gt=0)
+    position_difference_m: float = decl(0.0, ge=0, doc="Documented distance between the final positions that remains as MuJoCo's step goes to 0.")
+    yaw_difference_rad: float = decl(0.0, ge=0, doc="Documented final yaw difference that remains as MuJoCo's step goes to 0.")
+    note: str = decl("", doc="What the documented difference is (required when one is not 0).")
+
+    def check(self):
+        if (self.position_difference_m > 0 or self.yaw_difference_rad > 0) and not self.note:
+            return [(("note",), None, "is required when a documented difference is not 0")]
+        return []
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -87,6 +110,8 @@ class CaseFile:
     model: ModelOptions = decl(ModelOptions(), doc="Physics options of both engines.")
     analytic: AnalyticOptions = decl(AnalyticOptions(), doc="Analytic engine options.")
     mujoco: MujocoOptions = decl(MujocoOptions(), doc="MuJoCo engine options.")
+    overrides: Mapping[str, Scalar] = decl({}, doc="Changes to the vehicle file: `\"units.<name>.<field>\" = value` (a path into the file, a unit by name).")
+    variants: Mapping[str, Schedule] = decl({}, doc="Further input schedules `[variants.<name>]` run on both engines for claims across runs (`<name>:<column>`).")
     signals: tuple[SignalTolerance, ...] = decl(doc="Compared signals (`[[signals]]`).", min_items=1)
-    final_pose: FinalPose = decl(FinalPose(), doc="Tolerances on the final pose.")
+    final_pose: FinalPose = decl(FinalPose(), doc="The final pose's documented difference.")
     checks: tuple[Check, ...] = decl((), doc="Qualitative claims (`[[checks]]`).")

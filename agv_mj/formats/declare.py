@@ -97,6 +97,10 @@ class Scalars(tuple):
     """Annotation for a non-empty list of numbers, strings or booleans (e.g. the values of a sweep parameter)."""
 
 
+class Scalar:
+    """Annotation for one number, string or boolean (e.g. a value that overrides a file field)."""
+
+
 def is_declared(tp) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
 
@@ -155,6 +159,8 @@ def kind_of(tp) -> str:
         tp = get_args(tp)[0]
     if tp is Scalars:
         return "scalars"
+    if tp is Scalar:
+        return "scalar"
     if tp is float:
         return "number"
     if tp is bool:

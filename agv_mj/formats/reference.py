@@ -13,7 +13,7 @@ def type_text(tp, d: Decl, f: dataclasses.Field | None = None) -> str:
     kind = kind_of(tp)
     inner = inner_type(tp)
     words = {"number": "number", "integer": "integer", "boolean": "true/false", "string": "text", "pair": "[x, y]" if not d.increasing else "[min, max]",
-             "numbers": "list of numbers", "strings": "list of text", "scalars": "list of values", "map": "table of name = value", "tables": "array of tables", "tagged": "table", "variants": "table", "table": "table"}
+             "numbers": "list of numbers", "strings": "list of text", "scalars": "list of values", "scalar": "value", "map": "table of name = value", "tables": "array of tables", "tagged": "table", "variants": "table", "table": "table"}
     if kind == "choice":
         text = " \\| ".join(f"`{c}`" for c in get_args(inner))
     elif kind == "map":

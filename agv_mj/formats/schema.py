@@ -47,6 +47,8 @@ def schema_of(tp, d: Decl | None = None) -> dict:
         s.update(type="array", items={"type": "number"}, minItems=1)
     elif kind == "strings":
         s.update(type="array", items={"type": "string", "minLength": 1}, minItems=1)
+    elif kind == "scalar":
+        s.update(type=["number", "string", "boolean"])
     elif kind == "scalars":
         s.update(type="array", items={"type": ["number", "string", "boolean"]}, minItems=1)
     elif kind == "map":

@@ -36,6 +36,10 @@ class Signal:
     def check(self) -> list[tuple[tuple, object, str]]:
         return []
 
+    def jumps(self) -> tuple[float, ...]:
+        """Times where the signal jumps (its left and right limits differ); continuous signals have none."""
+        return ()
+
     @staticmethod
     def constant(value: float) -> "Constant":
         return Constant(value=float(value))
@@ -85,6 +89,9 @@ class Step(Signal):
 
     def __call__(self, t):
         return np.where(np.asarray(t, dtype=float) < self.time_s, self.before, self.after)
+
+    def jumps(self) -> tuple[float, ...]:
+        return (self.time_s,) if self.before != self.after else ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -139,6 +146,9 @@ class Sine(Signal):
     offset: float = decl(0.0, doc="Offset.")
     start_s: float = decl(0.0, doc="Time before which the signal is `offset`.", ge=0)
 
+    def jumps(self) -> tuple[float, ...]:
+        return (self.start_s,) if self.start_s > 0 and math.sin(self.phase_rad) != 0 and self.amplitude != 0 else ()
+
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         w = 2.0 * math.pi * self.frequency_hz
@@ -162,6 +172,14 @@ class Schedule:
     def __post_init__(self):
         for name in ("current_A", "voltage_V", "steer_rad"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+
+    def jumps(self, groups=("current_A", "voltage_V", "steer_rad")) -> tuple[float, ...]:
+        """Sorted times where any signal of ``groups`` jumps (t = 0 included: the inputs step from rest)."""
+        out = {0.0}
+        for g in groups:
+            for sig in getattr(self, g).values():
+                out.update(sig.jumps())
+        return tuple(sorted(out))
 
     def scaled_steering(self, k: float) -> "Schedule":
         """The schedule with every steering signal multiplied by ``k`` (frame conversion)."""

@@ -15,7 +15,7 @@ Files: ``.csv`` (header row of column names) or ``.npz`` (one array per column).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,15 +34,16 @@ class Trace:
     columns: dict
     units: tuple[str, ...]
     engine: str = "analytic"
+    meta: dict = field(default_factory=dict, compare=False)  # what produced it: the engine's step and options
 
     @classmethod
-    def from_arrays(cls, t, body: dict, per_unit: dict, units, engine: str) -> "Trace":
+    def from_arrays(cls, t, body: dict, per_unit: dict, units, engine: str, meta: dict | None = None) -> "Trace":
         """A trace from body columns (``(k,)`` each) and per-unit columns (``(k, n)`` each, unit order)."""
         cols = {"time_s": t, **{c: body[c] for c in BODY_COLUMNS[1:]}}
         for i, name in enumerate(units):
             for c in UNIT_COLUMNS:
                 cols[f"{name}.{c}"] = per_unit[c][:, i]
-        return cls(cols, tuple(units), engine)
+        return cls(cols, tuple(units), engine, dict(meta or {}))
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]

@@ -113,6 +113,10 @@ def validate(tp, value, path: tuple, ctx: Context, d: Decl | None = None):
         if d.increasing and not xs[0] < xs[1]:
             return ctx.add(path, value, "must be [min, max] with min < max")
         return tuple(xs)
+    if kind == "scalar":
+        if not isinstance(value, (int, float, str, bool)) or (_is_number(value) and not math.isfinite(_float_or_inf(value))):
+            return ctx.add(path, value, "must be one finite number, a string or a boolean")
+        return value
     if kind == "scalars":
         if not (isinstance(value, list) and value and all(isinstance(x, (int, float, str, bool)) for x in value)):
             return ctx.add(path, value, "must be a non-empty list of numbers, strings or booleans")

@@ -193,6 +193,9 @@ class CasterGeometry:
     trail_m: float = decl(doc="d: horizontal trail of the contact point behind the swivel axis.", ge=0)
     column_length_m: float = decl(0.0, doc="Vertical distance from the wheel centre up to the swivel joint A.", ge=0)
     initial_angle_rad: float = decl(0.0, doc="zeta_0: initial swivel angle (0: trailing straight back).")
+    swivel: Literal["free", "held"] = decl(
+        "free", doc="free: the caster turns about its swivel axis; held: it keeps its initial angle (the thesis's reading of CONCIC-3's casters, eq. 5.1.7: zeta = 0)."
+    )
 
 
 _DRIVEN = {"driving": True, "driving_steering": True}

@@ -7,11 +7,16 @@ the mass centre)::
       floor (plane, condim 1)
       chassis  -- planar: slide x, slide y, hinge z  |  free: free joint
         [sprung]  -- roll hinge about x at the roll-axis height (4 DOF, m_s > 0)
-        <unit>_fork -- steering / swivel hinge at joint A (absent for driving units)
-          <unit>_wheel -- spin hinge about its local y at the wheel centre B
+        <unit>_fork -- at joint A (not for driving units); a steering or swivel
+                       hinge where the unit's angle is a state (free caster,
+                       servo steering), else fixed at its angle
+          <unit>_wheel -- spin hinge about its local y at the wheel centre B,
+                          with the wheel-law plugin instance <unit>_law
 
-Sites per unit: ``<unit>_A`` (joint A), ``<unit>_B`` (wheel centre),
-``<unit>_C`` (contact point below B), all on the non-spinning fork (or chassis).
+Masses come from :func:`agv_mj.vehicle.mass.mass_layout`, the layout the
+analytic engine uses too. Sites per unit: ``<unit>_A`` (joint A), ``<unit>_B``
+(wheel centre), ``<unit>_C`` (contact point below B), all on the non-spinning
+fork (or chassis).
 
 Mapping of the thesis's parameters (docs/mujoco.md says where it differs):
 
@@ -20,9 +25,10 @@ Mapping of the thesis's parameters (docs/mujoco.md says where it differs):
   ``J N^2`` as armature, static friction ``N T_f`` as frictionloss. Voltage
   drive: ``gear = N K_T / R_a`` (``ctrl`` = volts) plus back-EMF damping
   ``K_T k_e N^2 / R_a``; inductance neglected;
-* steering: a position servo on the steering hinge (``ctrl`` = angle),
-  ``kp`` from the steering motor's stall torque over 0.05 rad, or by default a
-  stiff servo of 25 Hz on the steered inertia; critically damped;
+* steering ``servo``: a ``position`` actuator on the steering hinge with the
+  gains and torque limit of :func:`agv_mj.vehicle.arrays.servo_gains`, the
+  law the analytic engine uses; ``ideal``: no hinge, the fork is turned to the
+  commanded angle by the runner (``set_steering``) before each step;
 * collision: a sphere of the wheel radius (one contact point at any camber)
   at condim 1, and the floor at condim 1, so every in-plane force comes from
   the wheel law. In ``planar`` mode the wheels do not collide: the loads are
@@ -32,13 +38,17 @@ Mapping of the thesis's parameters (docs/mujoco.md says where it differs):
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
 
 from agv_mj.errors import EngineError
-from agv_mj.formats.options import MujocoOptions
+from agv_mj.formats.options import ModelOptions, MujocoOptions
 from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.vehicle import stability
+from agv_mj.vehicle.arrays import VehicleArrays
+from agv_mj.vehicle.mass import wheel_offset_3d
 
 FORCE_LAW_NOTE = (
     "This vehicle needs the agv-mj wheel force law (lateral, rolling and "
@@ -48,26 +58,32 @@ FORCE_LAW_NOTE = (
     "agv_mj.mujoco.law.WheelLaw; the model itself loads in stock MuJoCo."
 )
 
-STEER_DEFAULT_HZ = 25.0
-STEER_STALL_ANGLE_RAD = 0.05
-MIN_MASS_KG = 1e-3
+# MuJoCo needs a mass (and inertia) above 1e-15 on every moving body; where the
+# layout has none (lumped: the mass is in the chassis) it gets this, a 1e-12 effect.
+NEGLIGIBLE = 1e-12
+
+_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "rk4": mujoco.mjtIntegrator.mjINT_RK4}
 
 
-def _wheel_offset(u) -> tuple[np.ndarray, np.ndarray]:
-    """(B - A) at zero steering, and the steering axis (unit, pointing up)."""
-    if u.kind == "caster":
-        return np.array([-u.caster.trail_m, 0.0, -u.caster.column_length_m]), np.array([0.0, 0.0, 1.0])
-    st = u.steering
-    if st.type == "A":
-        side = math.copysign(1.0, u.position_m[1])
-        return np.array([0.0, side * st.offset_m, -st.column_length_m]), np.array([0.0, 0.0, 1.0])
-    lam, L, d = st.inclination_rad, st.column_length_m, st.offset_m
-    col = L * np.array([math.sin(lam), 0.0, -math.cos(lam)]) + d * np.array([math.cos(lam), 0.0, math.sin(lam)])
-    return col, np.array([-math.sin(lam), 0.0, math.cos(lam)])
+def axis_angle_quat(axis, angle: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a rotation by ``angle`` about the unit ``axis``."""
+    h = 0.5 * angle
+    return np.array([math.cos(h), *(math.sin(h) * np.asarray(axis, dtype=float))])
 
 
-def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions()) -> mujoco.MjSpec:
+def resolved(vspec: VehicleSpec, options: MujocoOptions, model_options: ModelOptions) -> MujocoOptions:
+    """``options`` with the time step chosen where none was given: the longest of 0.5 ms, 0.25 ms, ... within the stability limit."""
+    if options.timestep_s is not None:
+        return options
+    rate = stability.stiffest_rate(VehicleArrays(vspec, model_options), model_options)
+    return replace(options, timestep_s=stability.auto_step(rate, stability.EULER_LIMIT))
+
+
+def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
     """The MjSpec of ``vspec`` (see module docstring for the layout)."""
+    options = resolved(vspec, options, model)
+    arr = VehicleArrays(vspec, model)
+    lay = arr.layout
     b = vspec.body
     s = mujoco.MjSpec()
     s.modelname = vspec.name.replace(" ", "_")
@@ -75,11 +91,7 @@ def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions()) -> 
     s.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     s.compiler.degree = False  # every angle here is in radians (MjSpec defaults to degrees)
     s.option.timestep = options.timestep_s
-    s.option.integrator = {
-        "euler": mujoco.mjtIntegrator.mjINT_EULER,
-        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-        "rk4": mujoco.mjtIntegrator.mjINT_RK4,
-    }[options.integrator]
+    s.option.integrator = _INTEGRATORS[options.integrator]
     free = options.base == "free"
     s.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=1, contype=1, conaffinity=0, rgba=[0.8, 0.8, 0.8, 1], solref=[options.contact_timeconst_s, 1.0])
 
@@ -91,62 +103,55 @@ def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions()) -> 
         chassis.add_joint(name="base_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
         chassis.add_joint(name="base_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
     chassis.add_site(name="origin", pos=[0, 0, 0])
-
-    # Mass bookkeeping: units lumped at their wheel centres, sprung mass on its hinge.
-    roll = vspec.dof == 4 and b.sprung_mass_kg > 0
-    ms = b.sprung_mass_kg if roll else 0.0
-    m_units = sum(u.mass_kg for u in vspec.units)
-    m_ch = b.mass_kg - m_units - ms
-    z_s = b.roll_axis_height_m + b.sprung_cg_above_roll_axis_m
-    # The chassis's own centre is placed so that the whole vehicle's centre is
-    # at (0, 0, h_g) in the body frame, as the spec defines.
-    centres = [np.array([*u.wheel_centre_xy(0.0), u.radius_m]) for u in vspec.units]
-    first = sum(u.mass_kg * c for u, c in zip(vspec.units, centres)) + ms * np.array([0.0, 0.0, z_s])
-    r_ch = (np.array([0.0, 0.0, b.mass_kg * b.cg_height_m]) - first) / m_ch
-    x_ch, y_ch, z_ch = (float(v) for v in r_ch)
-    if z_ch < 0:
-        raise EngineError(
-            f"{vspec.source}: body.cg_height_m = {b.cg_height_m}: the main body's own centre would lie {z_ch:.3f} m below the ground "
-            "once the units and the sprung mass are placed; raise cg_height_m"
-        )
-    # Yaw inertia left for the main body once the units (and sprung mass) are accounted.
-    unit_izz = [u.mass_kg * (c[0] ** 2 + c[1] ** 2) + _wheel_inertia(u)[2] for u, c in zip(vspec.units, centres)]
-    izz_s = 0.5 * b.roll_inertia_kgm2 if roll else 0.0
-    izz_ch = b.yaw_inertia_kgm2 - sum(unit_izz) - izz_s - m_ch * (x_ch**2 + y_ch**2)
-    if izz_ch <= 0:
-        raise EngineError(
-            f"{vspec.source}: body.yaw_inertia_kgm2 = {b.yaw_inertia_kgm2}: the wheel units alone have {sum(unit_izz):.4g} kg m^2 "
-            "about the mass centre; the whole vehicle's yaw inertia must exceed it"
-        )
-    # Roll and pitch inertias of the main body are not in the spec (3 DOF): the
-    # spec's I_x if given, else 0.6 I_z; pitch then satisfies the triangle
-    # inequality with margin (MJCF output rounds to 6 digits).
-    ixx_ch = b.roll_inertia_kgm2 if (b.roll_inertia_kgm2 > 0 and not roll) else 0.6 * izz_ch
-    iyy_ch = max(0.6 * izz_ch, 1.05 * abs(izz_ch - ixx_ch), 0.05 * (ixx_ch + izz_ch))
     chassis.explicitinertial = True
-    chassis.mass = m_ch
-    chassis.ipos = [x_ch, y_ch, z_ch]
-    chassis.inertia = [ixx_ch, iyy_ch, izz_ch]
+    chassis.mass = lay.chassis_mass_kg
+    chassis.ipos = list(lay.chassis_com_m)
+    chassis.inertia = list(lay.chassis_inertia_kgm2)
     chassis.add_geom(
-        name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=[x_ch, y_ch, z_ch], contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.8, 0.6]
+        name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=list(lay.chassis_com_m), contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.8, 0.6]
     )
-
-    if roll:
+    if lay.sprung_mass_kg > 0:
         sp = chassis.add_body(name="sprung", pos=[0, 0, b.roll_axis_height_m])
         sp.add_joint(
             name="roll", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0], stiffness=[b.roll_stiffness_Nm_per_rad, 0, 0], damping=[b.roll_damping_Nms_per_rad, 0, 0]
         )
         sp.explicitinertial = True
-        sp.mass = ms
+        sp.mass = lay.sprung_mass_kg
         sp.ipos = [0, 0, b.sprung_cg_above_roll_axis_m]
-        ix = b.roll_inertia_kgm2 - ms * b.sprung_cg_above_roll_axis_m**2
+        ix = b.roll_inertia_kgm2 - lay.sprung_mass_kg * b.sprung_cg_above_roll_axis_m**2
+        izz_s = lay.sprung_yaw_inertia_kgm2
         # MuJoCo's full inertia holds the tensor entry -sum(x z dm) = -I_xz.
         sp.fullinertia = [max(ix, 1e-9), ix + izz_s + 1e-9, izz_s + 1e-9, 0.0, -b.roll_yaw_product_kgm2, 0.0]
         sp.add_geom(name="sprung_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.15, 0.1, 0.05], pos=[0, 0, b.sprung_cg_above_roll_axis_m], contype=0, conaffinity=0, rgba=[0.9, 0.5, 0.2, 0.6])
 
-    for u in vspec.units:
-        _add_unit(s, chassis, u, free, options.contact_timeconst_s)
+    for i, u in enumerate(vspec.units):
+        _add_unit(s, chassis, u, i, arr, free, options.contact_timeconst_s)
+    add_sensors(s, vspec, roll=lay.sprung_mass_kg > 0)
     return s
+
+
+def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
+    """The sensors the trace is made from (position and velocity stage only: they do not depend on the solver).
+
+    ``origin_pos``, ``origin_linvel``, ``origin_angvel`` (the body-frame origin,
+    world axes), ``chassis_quat``; per unit ``<unit>_linvel``, ``<unit>_angvel``,
+    ``<unit>_axis`` (the wheel body's frame: its centre, its spin axle) and
+    ``<unit>_spin`` (the spin joint's rate); ``roll_angle``, ``roll_rate`` at 4 DOF.
+    """
+    T, O = mujoco.mjtSensor, mujoco.mjtObj
+    add = lambda name, typ, objtype, obj: s.add_sensor(name=name, type=typ, objtype=objtype, objname=obj)  # noqa: E731
+    add("origin_pos", T.mjSENS_FRAMEPOS, O.mjOBJ_SITE, "origin")
+    add("chassis_quat", T.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, "chassis")
+    add("origin_linvel", T.mjSENS_FRAMELINVEL, O.mjOBJ_SITE, "origin")
+    add("origin_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_SITE, "origin")
+    for u in vspec.units:
+        add(f"{u.name}_linvel", T.mjSENS_FRAMELINVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")
+        add(f"{u.name}_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")
+        add(f"{u.name}_axis", T.mjSENS_FRAMEYAXIS, O.mjOBJ_XBODY, f"{u.name}_wheel")
+        add(f"{u.name}_spin", T.mjSENS_JOINTVEL, O.mjOBJ_JOINT, f"{u.name}_spin")
+    if roll:
+        add("roll_angle", T.mjSENS_JOINTPOS, O.mjOBJ_JOINT, "roll")
+        add("roll_rate", T.mjSENS_JOINTVEL, O.mjOBJ_JOINT, "roll")
 
 
 def _chassis_half_size(vspec) -> list[float]:
@@ -155,48 +160,36 @@ def _chassis_half_size(vspec) -> list[float]:
     return [max(0.05, (max(xs) - min(xs)) / 2), max(0.05, (max(ys) - min(ys)) / 2), 0.03]
 
 
-def _wheel_inertia(u) -> tuple[float, float, float]:
-    """Wheel body inertia (about its centre): spin I_B about y; about z what the
-    steering/swivel inertia leaves after the parallel axis; x like z. Raised to
-    I_B / 2 where needed for a physical (triangle-inequality) inertia."""
-    ib = u.spin_inertia_kgm2
-    izz = ib / 2
-    if u.steer_inertia_kgm2 is not None:
-        izz = max(u.steer_inertia_kgm2 - u.mass_kg * u.offset_m**2, ib / 2)
-    return (izz, ib, izz)
-
-
-def _add_unit(s: mujoco.MjSpec, chassis, u, free: bool, timeconst: float) -> None:
-    ax, ay = u.position_m
+def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bool, timeconst: float) -> None:
+    ub = arr.layout.units[i]
     R = u.radius_m
     if u.kind == "driving":
-        parent, centre = chassis, np.array([ax, ay, R])
+        parent, centre = chassis, np.array(ub.wheel_centre_m)
         parent.add_site(name=f"{u.name}_A", pos=centre.tolist())
     else:
-        a_pos = np.array([ax, ay, u.joint_a_height_m])
-        parent = chassis.add_body(name=f"{u.name}_fork", pos=a_pos.tolist())
-        off, axis = _wheel_offset(u)
+        off, axis = wheel_offset_3d(u)
+        parent = chassis.add_body(name=f"{u.name}_fork", pos=list(ub.joint_a_m))
         parent.explicitinertial = True
-        parent.mass = MIN_MASS_KG
+        parent.mass = ub.fork_mass_kg if ub.fork_mass_kg > 0 else NEGLIGIBLE
         parent.ipos = [0, 0, 0]
-        parent.inertia = [1e-6, 1e-6, 1e-6]
-        jtype = mujoco.mjtJoint.mjJNT_HINGE
-        j = parent.add_joint(name=f"{u.name}_steer", type=jtype, axis=axis.tolist())
-        if u.kind == "caster":
-            j.ref = 0.0
-        else:
-            lo, hi = u.steer_limits_rad
-            j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-            j.range = [lo, hi]
+        fi = ub.fork_inertia_kgm2 if ub.fork_inertia_kgm2 > 0 else NEGLIGIBLE
+        parent.inertia = [fi, fi, fi]
+        if arr.has_state[i]:
+            j = parent.add_joint(name=f"{u.name}_steer", type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis.tolist())
+            if u.steered:
+                j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+                j.range = list(u.steer_limits_rad)
+        elif u.kind == "caster":
+            parent.quat = axis_angle_quat(axis, u.caster.initial_angle_rad).tolist()  # held at its angle
         parent.add_site(name=f"{u.name}_A", pos=[0, 0, 0])
         centre = off
         if np.linalg.norm(off) > 1e-6:
             parent.add_geom(name=f"{u.name}_column", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *off.tolist()], size=[0.008, 0, 0], contype=0, conaffinity=0, rgba=[0.3, 0.3, 0.3, 1])
     wheel = parent.add_body(name=f"{u.name}_wheel", pos=list(map(float, centre)))
     wheel.explicitinertial = True
-    wheel.mass = max(u.mass_kg - (0 if u.kind == "driving" else MIN_MASS_KG), MIN_MASS_KG)
+    wheel.mass = ub.wheel_mass_kg if ub.wheel_mass_kg > 0 else NEGLIGIBLE
     wheel.ipos = [0, 0, 0]  # centre of mass on the spin axis (else gravity spins the wheel)
-    wheel.inertia = list(_wheel_inertia(u))
+    wheel.inertia = list(ub.wheel_inertia_kgm2)
     spin = wheel.add_joint(name=f"{u.name}_spin", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
     if u.motor is not None:
         mot = u.motor
@@ -212,25 +205,22 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, free: bool, timeconst: float) -> Non
         name=f"{u.name}_visual", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[R, 0.02, 0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0],
         contype=0, conaffinity=0, rgba=[0.1, 0.1, 0.1, 1],
     )
-    site_parent = parent
     c = np.asarray(centre, dtype=float)
-    site_parent.add_site(name=f"{u.name}_B", pos=c.tolist())
-    site_parent.add_site(name=f"{u.name}_C", pos=(c - np.array([0, 0, R])).tolist())
+    parent.add_site(name=f"{u.name}_B", pos=c.tolist())
+    parent.add_site(name=f"{u.name}_C", pos=(c - np.array([0, 0, R])).tolist())
 
     if u.motor is not None:
         act = s.add_actuator(name=f"{u.name}_drive", target=f"{u.name}_spin", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_motor()
         act.gear = [u.motor.gear_ratio * u.motor.torque_constant_Nm_per_A, 0, 0, 0, 0, 0]
-    if u.steered:
+    if u.steered and arr.has_state[i]:
         act = s.add_actuator(name=f"{u.name}_steer", target=f"{u.name}_steer", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        inertia = u.steer_inertia_kgm2
-        if u.steer_motor is not None:
-            kp = u.steer_motor.stall_torque_Nm / STEER_STALL_ANGLE_RAD
+        act.set_to_position(kp=float(arr.kp[i]), kv=float(arr.kv[i]))
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = list(u.steer_limits_rad)
+        if math.isfinite(arr.tau_max[i]):
             act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            act.forcerange = [-u.steer_motor.stall_torque_Nm, u.steer_motor.stall_torque_Nm]
-        else:
-            kp = inertia * (2 * math.pi * STEER_DEFAULT_HZ) ** 2
-        act.set_to_position(kp=kp, dampratio=1.0)
+            act.forcerange = [-float(arr.tau_max[i]), float(arr.tau_max[i])]
 
 
 def voltage_drive(mspec: mujoco.MjSpec, vspec: VehicleSpec, names) -> None:
@@ -245,9 +235,9 @@ def voltage_drive(mspec: mujoco.MjSpec, vspec: VehicleSpec, names) -> None:
         j.damping = [(mot.viscous_damping_Nms_per_rad + mot.torque_constant_Nm_per_A * mot.back_emf_Vs_per_rad / mot.resistance_ohm) * N * N, 0, 0]
 
 
-def compile_model(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions()) -> mujoco.MjModel:
+def compile_model(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjModel:
     """Compile and check that every wheel touches the floor at the initial pose."""
-    m = build_spec(vspec, options).compile()
+    m = build_spec(vspec, options, model).compile()
     check_wheels_touch(m, vspec)
     return m
 
@@ -265,24 +255,29 @@ def check_wheels_touch(m: mujoco.MjModel, vspec: VehicleSpec, tol_m: float = 1e-
             )
 
 
-PLUGIN_INSTANCE = "wheel_law"
+def law_instance(unit_name: str) -> str:
+    """Name of the wheel-law plugin instance of a unit."""
+    return f"{unit_name}_law"
 
 
-def add_wheel_law_plugin(mspec: mujoco.MjSpec, vspec: VehicleSpec, params: dict, *, load: str, v_eps_mps: float) -> None:
-    """Declare the native ``agv_mj.wheel_law`` instance (the library must be loaded: :func:`agv_mj.mujoco.plugin.load`)."""
+def add_wheel_law_plugin(mspec: mujoco.MjSpec, vspec: VehicleSpec, params: dict, *, load: str, v_eps_mps: float, regularisation: str) -> None:
+    """One native ``agv_mj.wheel_law`` instance per wheel, referenced by the wheel body (load the library first: :func:`agv_mj.mujoco.plugin.load`)."""
     from agv_mj.mujoco.plugin import PLUGIN_NAME
 
-    def fmt(a):
-        return " ".join(repr(float(x)) for x in a)
-
     mspec.activate_plugin(PLUGIN_NAME)
-    p = mspec.add_plugin(name=PLUGIN_INSTANCE, plugin_name=PLUGIN_NAME, active=True)
-    p.config = {
-        "wheels": " ".join(f"{u.name}_wheel" for u in vspec.units),
-        **{k: fmt(params[k]) for k in ("radius", "cornering", "k_cn", "k1", "k2", "c_slip", "fz")},
-        "load": load,
-        "v_eps": repr(float(v_eps_mps)),
-    }
+    for i, u in enumerate(vspec.units):
+        name = law_instance(u.name)
+        p = mspec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
+        p.config = {
+            **{k: repr(float(params[k][i])) for k in ("cornering", "k_cn", "k1", "k2", "fz")},
+            "tau_slip": repr(float(params["tau_slip"])),
+            "load": load,
+            "v_eps": repr(float(v_eps_mps)),
+            "regularisation": regularisation,
+        }
+        body = mspec.body(f"{u.name}_wheel")
+        body.plugin.name = name
+        body.plugin.active = True
     mspec.comment = (
         "This vehicle uses the native agv-mj wheel law, plugin agv_mj.wheel_law (libagv_mj_wheel_law.so, "
         "built by 'pip install agv-mj' into agv_mj/_native/). Load it before this file: put it in the mujoco_plugin/ "

@@ -78,89 +78,127 @@ def installed(law: "WheelLaw"):
             mujoco.set_mjcb_passive(_PREVIOUS.pop())
 
 
-def law_parameters(vspec: VehicleSpec, timestep_s: float, tau_slip_s: float | None = None) -> dict:
-    """Per-wheel constants of the law, arrays ``(n,)`` in spec order (from :class:`VehicleArrays`).
+def law_parameters(vspec: VehicleSpec, timestep_s: float, tau_slip_s: float | None = None, model_options: ModelOptions = ModelOptions()) -> dict:
+    """The constants of the law that the model does not hold: per wheel ``(n,)`` in spec order, and the slip time constant.
 
-    One source for the Python reference and the native plugin's attributes.
-    ``c_slip = (I_B + J N^2) / (R^2 tau_slip)``: the armature is the generator's.
+    One source (:class:`VehicleArrays`) for the Python reference and the
+    native plugin's attributes; radius and spin inertia come from the model.
     """
-    a = VehicleArrays(vspec)
-    tau = tau_slip_s or 2.0 * timestep_s
-    return {"radius": a.R, "cornering": a.C_alpha, "k_cn": a.k_cn, "k1": a.k1, "k2": a.k2, "c_slip": a.k_spin / tau, "fz": a.F_static}
+    a = VehicleArrays(vspec, model_options)
+    return {"cornering": a.C_alpha, "k_cn": a.k_cn, "k1": a.k1, "k2": a.k2, "fz": a.F_static, "tau_slip": tau_slip_s or 2.0 * timestep_s}
+
+
+def spin_inertia(m: mujoco.MjModel, body: int) -> float:
+    """A wheel body's inertia about its spin axle plus the spin joint's armature (the plugin's arithmetic)."""
+    j = m.body_jntadr[body]
+    conj, a = np.zeros(4), np.zeros(3)
+    mujoco.mju_negQuat(conj, m.body_iquat[body])
+    mujoco.mju_rotVecQuat(a, m.jnt_axis[j], conj)
+    inertia = m.body_inertia[body]
+    return float(inertia[0] * a[0] * a[0] + inertia[1] * a[1] * a[1] + inertia[2] * a[2] * a[2] + m.dof_armature[m.jnt_dofadr[j]])
+
+
+def dof_chain(m: mujoco.MjModel, body: int) -> np.ndarray:
+    """Every dof whose motion moves ``body``, from its own up to the root (the plugin's order)."""
+    while body > 0 and m.body_dofnum[body] == 0:
+        body = m.body_parentid[body]
+    out = []
+    j = m.body_dofadr[body] + m.body_dofnum[body] - 1 if body > 0 else -1
+    while j >= 0:
+        out.append(j)
+        j = m.dof_parentid[j]
+    return np.array(out, dtype=int)
+
+
+def _cross(a, b):
+    """Row-wise cross product, written out as ``mju_cross`` computes it."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
 class WheelLaw:
     """The wheel force law for one compiled model (arrays over the n units, spec order).
 
-    The Python reference of the native plugin (``agv_mj/plugin/wheel_law.c``):
-    same constants (:func:`law_parameters`), same velocity evaluation
-    (``mj_objectVelocity`` at the wheel centre), same order of operations.
+    The Python reference of the native plugin (``agv_mj/native/wheel_law.c``):
+    the same constants (:func:`law_parameters`, radius and spin inertia read
+    from the model), the same velocities (from ``cvel`` at the tree's mass
+    centre), the same generalised force (``cdof . wrench`` along the wheel's
+    dof chain), the same order of operations: the twin tests hold them bit for bit.
     """
 
     def __init__(self, vspec: VehicleSpec, model: mujoco.MjModel, options: MujocoOptions = MujocoOptions(), model_options: ModelOptions = ModelOptions()):
-        self.spec, self.model, self.opt, self.v_eps = vspec, model, options, model_options.v_eps_mps
+        self.spec, self.model, self.opt = vspec, model, options
+        self.v_eps, self.law = model_options.v_eps_mps, model_options.regularisation
         us = vspec.units
         self.n = len(us)
         name = lambda kind, s: mujoco.mj_name2id(model, kind, s)  # noqa: E731
         self.wheel_body = np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{u.name}_wheel") for u in us])
+        self.root = model.body_rootid[self.wheel_body]
         self.geom = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{u.name}_collision") for u in us])
         self.unit_of_geom = {int(g): i for i, g in enumerate(self.geom)}
         self.spin_dof = np.array([model.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_spin")] for u in us])
-        p = law_parameters(vspec, model.opt.timestep, options.tau_slip_s)
-        self.R, self.C_alpha, self.k_cn, self.k1, self.k2, self.c_slip = p["radius"], p["cornering"], p["k_cn"], p["k1"], p["k2"], p["c_slip"]
+        self.chains = [dof_chain(model, int(b)) for b in self.wheel_body]
+        p = law_parameters(vspec, model.opt.timestep, options.tau_slip_s, model_options)
+        self.C_alpha, self.k_cn, self.k1, self.k2 = p["cornering"], p["k_cn"], p["k1"], p["k2"]
+        self.R = model.geom_size[self.geom, 0].copy()
+        self.tau_slip_s = p["tau_slip"]
+        self.c_slip = np.array([spin_inertia(model, int(b)) for b in self.wheel_body]) / (self.R * self.R) / p["tau_slip"]
         self.F_static = p["fz"]
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
         if options.check_step:
             # The same damping as the analytic model near rest (semi-implicit Euler: < 2).
-            rate = stability.stiffest_rate(VehicleArrays(vspec), model_options)
+            rate = stability.stiffest_rate(VehicleArrays(vspec, model_options), model_options)
             problem = stability.check_step(model.opt.timestep, rate, stability.EULER_LIMIT, "timestep_s")
             if problem:
                 raise EngineError(problem)
 
     def kinematics(self, d: mujoco.MjData) -> dict:
         """Contact-point quantities of every wheel, arrays ``(n,)`` / ``(n, 3)``."""
-        m = self.model
         b = self.wheel_body
         xpos = d.xpos[b]
-        axis = d.xmat[b].reshape(-1, 3, 3)[:, :, 1]  # spin axis, world
-        h = np.stack([axis[:, 1], -axis[:, 0], np.zeros(self.n)], axis=1)
-        h /= np.linalg.norm(h, axis=1, keepdims=True)
+        axis = d.xmat[b][:, [1, 4, 7]]  # spin axis (local y), world
+        hn = np.sqrt(axis[:, 1] * axis[:, 1] + axis[:, 0] * axis[:, 0])
+        h = np.stack([axis[:, 1] / hn, -axis[:, 0] / hn, np.zeros(self.n)], axis=1)
         nvec = np.stack([-h[:, 1], h[:, 0], np.zeros(self.n)], axis=1)
-        c = xpos - self.R[:, None] * np.array([0.0, 0.0, 1.0])
-        vel = np.zeros((self.n, 6))
-        for i in range(self.n):
-            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, int(b[i]), vel[i], 0)
-        w, vB = vel[:, :3], vel[:, 3:]
-        vC = vB + np.cross(w, c - xpos)
+        w, vlin = d.cvel[b, :3], d.cvel[b, 3:]
+        rB = xpos - d.subtree_com[self.root]
+        vB = vlin + _cross(w, rB)
+        rC = np.zeros((self.n, 3))
+        rC[:, 2] = -self.R
+        vC = vB + _cross(w, rC)
         return dict(
             axis=axis,
             h=h,
             n=nvec,
-            c=c,
-            v_long=np.einsum("ij,ij->i", h, vB),
-            v_lat=np.einsum("ij,ij->i", nvec, vB),
-            v_slip=np.einsum("ij,ij->i", h, vC),
-            speed=np.hypot(vB[:, 0], vB[:, 1]),
+            rB=rB,
+            v_long=h[:, 0] * vB[:, 0] + h[:, 1] * vB[:, 1],
+            v_lat=nvec[:, 0] * vB[:, 0] + nvec[:, 1] * vB[:, 1],
+            v_slip=h[:, 0] * vC[:, 0] + h[:, 1] * vC[:, 1],
+            speed=np.sqrt(vB[:, 0] * vB[:, 0] + vB[:, 1] * vB[:, 1]),
         )
 
     def forces(self, d: mujoco.MjData) -> dict:
         k = self.kinematics(d)
-        eps = self.v_eps
+        eps, law = self.v_eps, self.law
         F_z = self.F_z
-        alpha = wheel_law.slip_angle(k["v_long"], k["v_lat"], eps)
-        F_lat = wheel_law.lateral_force(alpha, self.C_alpha) + wheel_law.coulomb_side_force(k["v_lat"], F_z, self.k_cn, eps)
-        F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps)
+        alpha = wheel_law.slip_angle(k["v_long"], k["v_lat"], eps, law)
+        F_lat = wheel_law.lateral_force(alpha, self.C_alpha) + wheel_law.coulomb_side_force(k["v_lat"], F_z, self.k_cn, eps, law)
+        F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps, law)
         F_slip = -self.c_slip * k["v_slip"]
         k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy())
         return k
 
     def apply(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """The passive callback body: add the wheel forces to ``qfrc_passive``."""
+        """The passive callback body: add the wheel forces to ``qfrc_passive`` (wheel by wheel, as the plugin's instances)."""
         f = self.forces(d)
         F = f["F_long"][:, None] * f["h"] + f["F_lat"][:, None] * f["n"]
         T = (f["F_roll"] * self.R)[:, None] * f["axis"]
+        rP = f["rB"].copy()
+        rP[:, 2] = rP[:, 2] - self.R
+        tc = _cross(rP, F) + T
         for i in range(self.n):
-            mujoco.mj_applyFT(m, d, F[i], T[i], f["c"][i], int(self.wheel_body[i]), d.qfrc_passive)
+            ch = self.chains[i]
+            cd = d.cdof[ch]
+            d.qfrc_passive[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2])
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""
@@ -176,5 +214,3 @@ class WheelLaw:
             mujoco.mj_contactForce(self.model, d, ci, f6)
             Fz[i] += f6[0]
         self.F_z = Fz
-
-

@@ -1,22 +1,25 @@
 // agv-mj wheel law as a native MuJoCo engine plugin ("agv_mj.wheel_law").
 //
-// The same force law as agv_mj/mujoco_engine.py (WheelLaw, the Python
-// reference that the twin tests run beside this plugin):
-//   lateral      -C_alpha * atan(v_lat / sqrt(v_long^2 + eps^2))
-//                or Coulomb -k_cn * F_z * sat(v_lat)            (casters)
-//   rolling      moment R * (-f_r F_z sat(v_long)) about the spin axis,
-//                f_r = k1 (1 + k2 |v|)
-//   longitudinal -c_slip * (slip velocity of the contact material point)
-// applied at the contact point below each wheel centre into qfrc_passive.
+// One instance per wheel: the wheel body carries <plugin instance="..."/>, and
+// the instance finds its body through m->body_plugin, its radius from the
+// body's collision sphere and its spin inertia (body inertia about the spin
+// axle plus the spin joint's armature) from the model. The attributes carry
+// only what the model does not hold: the force-law constants.
 //
-// Normal loads: "prescribed" (attribute fz) or "contact": the wheel's normal
+// The law (wheel_law.h; the Python reference is agv_mj/mujoco/law.py):
+//   lateral      -C_alpha * slip angle, or Coulomb -k_cn F_z sat(v_lat)
+//   rolling      moment R * (-f_r F_z sat(v_long)) about the spin axle
+//   longitudinal -c_slip * (slip velocity of the contact material point),
+//                c_slip = (I_spin + armature) / (R^2 tau_slip)
+// applied at the contact point below the wheel centre into qfrc_passive.
+//
+// Normal load: "prescribed" (attribute fz) or "contact": the wheel's normal
 // contact force, read in the advance callback (after the step's solver) and
-// cached in plugin_state for the next step's passive stage.
+// cached in plugin_state for the next passive stage.
 //
-// Capabilities: passive. State: one mjtNum per wheel (the cached load), so
-// mj_copyData, reset and rollout are correct.
-
-#define _POSIX_C_SOURCE 200809L  // strtok_r
+// Configuration problems make init fail with a warning that names the
+// attribute, the value and the fix (MuJoCo then refuses to make the mjData);
+// the compute path never fails.
 
 #include <math.h>
 #include <stdio.h>
@@ -25,136 +28,209 @@
 
 #include <mujoco/mujoco.h>
 
+#include "wheel_law.h"
+
 #define PLUGIN_NAME "agv_mj.wheel_law"
-#define MAX_WHEELS 64
+#define V_EPS_MIN 1e-9  // below this the law is too stiff to be finite at rest
 
-// Attribute keys.
-static const char* const kWheels = "wheels";
-static const char* const kRadius = "radius";
-static const char* const kCornering = "cornering";
-static const char* const kKcn = "k_cn";
-static const char* const kK1 = "k1";
-static const char* const kK2 = "k2";
-static const char* const kCslip = "c_slip";
-static const char* const kFz = "fz";
-static const char* const kLoad = "load";
-static const char* const kVeps = "v_eps";
+// Attribute keys, one constant each.
+static const char kCornering[] = "cornering";
+static const char kKcn[] = "k_cn";
+static const char kK1[] = "k1";
+static const char kK2[] = "k2";
+static const char kTauSlip[] = "tau_slip";
+static const char kFz[] = "fz";
+static const char kLoad[] = "load";
+static const char kVeps[] = "v_eps";
+static const char kLaw[] = "regularisation";
 
-static const char* const kAttributes[] = {"wheels", "radius", "cornering", "k_cn", "k1", "k2", "c_slip", "fz", "load", "v_eps"};
+static const char* const kAttributes[] = {kCornering, kKcn, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
-// Configuration parsed once per instance and model. mujoco.rollout may step one
-// mjData with several models of the same size (parameter sweeps), so the
-// parsed copy remembers its model and is parsed again when the model changes.
+// Configuration of one instance, parsed once per model.
 typedef struct {
   const mjModel* model;
-  int n;
-  int body[MAX_WHEELS];
-  mjtNum radius[MAX_WHEELS], cornering[MAX_WHEELS], k_cn[MAX_WHEELS];
-  mjtNum k1[MAX_WHEELS], k2[MAX_WHEELS], c_slip[MAX_WHEELS], fz[MAX_WHEELS];
-  int contact_load;
-  mjtNum v_eps;
+  int body, geom;  // the wheel body and its collision sphere
+  int nchain;      // dofs that move the wheel body (it, its ancestors)
+  int* chain;
+  mjtNum radius, c_slip;
+  mjtNum cornering, k_cn, k1, k2, fz, v_eps;
+  int contact_load, law;
 } Config;
 
-static const char* attr(const mjModel* m, int instance, const char* key) {
+typedef struct {
+  char text[400];
+} Message;
+
+// A number attribute: finite, at least lo (strictly above when strict).
+static int read_number(const mjModel* m, int instance, const char* key, mjtNum lo, int strict, mjtNum* out, Message* msg) {
   const char* v = mj_getPluginConfig(m, instance, key);
   if (!v || !v[0]) {
-    mju_error("%s: attribute '%s' is missing; give %s=\"...\" on the instance (agv-mj writes it)", PLUGIN_NAME, key, key);
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' is missing; give %s=\"<number>\" on the instance (agv-mj writes it)", PLUGIN_NAME, key, key);
+    return 0;
   }
-  return v;
+  char* end = NULL;
+  double x = strtod(v, &end);
+  while (end && (*end == ' ' || *end == '\t')) end++;
+  if (end == v || (end && *end) || !isfinite(x)) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = \"%.64s\" is not a finite number", PLUGIN_NAME, key, v);
+    return 0;
+  }
+  if (strict ? !(x > lo) : !(x >= lo)) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = %g must be %s %g", PLUGIN_NAME, key, x, strict ? ">" : ">=", lo);
+    return 0;
+  }
+  *out = x;
+  return 1;
 }
 
-// Parse a list of numbers; exactly n of them when n > 0; returns the count.
-static int parse_numbers(const char* key, const char* text, mjtNum* out, int n, int must_be_positive) {
-  int count = 0;
-  const char* p = text;
-  while (*p) {
-    while (*p == ' ' || *p == '\t') p++;
-    if (!*p) break;
-    char* end = NULL;
-    double v = strtod(p, &end);
-    if (end == p || (*end && *end != ' ' && *end != '\t') || !isfinite(v)) {
-      mju_error("%s: attribute '%s' = \"%s\": '%.32s' is not a finite number", PLUGIN_NAME, key, text, p);
-    }
-    if (must_be_positive && !(v > 0)) {
-      mju_error("%s: attribute '%s' = \"%s\": values must be > 0, got %g", PLUGIN_NAME, key, text, v);
-    }
-    if (!must_be_positive && v < 0) {
-      mju_error("%s: attribute '%s' = \"%s\": values must be >= 0, got %g", PLUGIN_NAME, key, text, v);
-    }
-    if (count >= MAX_WHEELS) {
-      mju_error("%s: attribute '%s': more than %d values", PLUGIN_NAME, key, MAX_WHEELS);
-    }
-    out[count++] = v;
-    p = end;
+static int read_choice(const mjModel* m, int instance, const char* key, const char* a, const char* b, int* out, Message* msg) {
+  const char* v = mj_getPluginConfig(m, instance, key);
+  if (v && !strcmp(v, a)) {
+    *out = 0;
+    return 1;
   }
-  if (n > 0 && count != n) {
-    mju_error("%s: attribute '%s' has %d values but 'wheels' names %d bodies; give one value per wheel", PLUGIN_NAME, key, count, n);
+  if (v && !strcmp(v, b)) {
+    *out = 1;
+    return 1;
   }
-  return count;
+  snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = \"%.64s\" is not a valid choice; valid choices: %s, %s", PLUGIN_NAME, key, v ? v : "", a, b);
+  return 0;
 }
 
-static void parse_config(const mjModel* m, int instance, Config* c) {
+// The wheel body of an instance: exactly one body, not the world, with a spin hinge and a collision sphere.
+static int find_wheel(const mjModel* m, int instance, Config* c, Message* msg) {
+  c->body = -1;
+  for (int b = 0; b < m->nbody; b++) {
+    if (m->body_plugin[b] != instance) continue;
+    if (c->body >= 0) {
+      snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on two bodies (%d and %d); give every wheel its own instance", PLUGIN_NAME, instance, c->body, b);
+      return 0;
+    }
+    c->body = b;
+  }
+  if (c->body < 0) {
+    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on no body; put <plugin instance=\"...\"/> in the wheel's body", PLUGIN_NAME, instance);
+    return 0;
+  }
+  if (c->body == 0) {
+    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on the world body; it belongs in a wheel body", PLUGIN_NAME, instance);
+    return 0;
+  }
+  int b = c->body;
+  if (m->body_jntnum[b] != 1 || m->jnt_type[m->body_jntadr[b]] != mjJNT_HINGE) {
+    snprintf(msg->text, sizeof(msg->text), "%s: body %d (instance %d) needs exactly one hinge joint, its spin axle", PLUGIN_NAME, b, instance);
+    return 0;
+  }
+  c->geom = -1;
+  for (int g = m->body_geomadr[b]; g < m->body_geomadr[b] + m->body_geomnum[b]; g++) {
+    if (m->geom_type[g] == mjGEOM_SPHERE) {
+      c->geom = g;
+      break;
+    }
+  }
+  if (c->geom < 0 || !(m->geom_size[3 * c->geom] > 0)) {
+    snprintf(msg->text, sizeof(msg->text), "%s: body %d (instance %d) has no collision sphere to take the wheel radius from", PLUGIN_NAME, b, instance);
+    return 0;
+  }
+  return 1;
+}
+
+// Spin inertia about the axle: the body's inertia along the joint axis plus the armature.
+static mjtNum spin_inertia(const mjModel* m, int b) {
+  int j = m->body_jntadr[b];
+  mjtNum conj[4], a[3];
+  mju_negQuat(conj, m->body_iquat + 4 * b);
+  mju_rotVecQuat(a, m->jnt_axis + 3 * j, conj);
+  const mjtNum* I = m->body_inertia + 3 * b;
+  return I[0] * a[0] * a[0] + I[1] * a[1] * a[1] + I[2] * a[2] * a[2] + m->dof_armature[m->jnt_dofadr[j]];
+}
+
+// Every dof whose motion moves body b, from its own up to the root.
+static int dof_chain(const mjModel* m, int b, int* chain) {
+  int n = 0;
+  while (b > 0 && m->body_dofnum[b] == 0) b = m->body_parentid[b];
+  if (b <= 0) return 0;
+  for (int j = m->body_dofadr[b] + m->body_dofnum[b] - 1; j >= 0; j = m->dof_parentid[j]) chain[n++] = j;
+  return n;
+}
+
+// Parse and check; on a problem return 0 with the message (the config is then not usable).
+static int parse_config(const mjModel* m, int instance, Config* c, Message* msg) {
+  int* chain = c->chain;
   memset(c, 0, sizeof(*c));
+  c->chain = chain;
   c->model = m;
-  // Wheel body names, space separated.
-  const char* names = attr(m, instance, kWheels);
-  char buf[64 * MAX_WHEELS];
-  if (strlen(names) >= sizeof(buf)) mju_error("%s: attribute 'wheels' is too long", PLUGIN_NAME);
-  strcpy(buf, names);
-  char* save = NULL;  // strtok_r: rollout threads may parse at the same time
-  for (char* tok = strtok_r(buf, " \t", &save); tok; tok = strtok_r(NULL, " \t", &save)) {
-    if (c->n >= MAX_WHEELS) mju_error("%s: attribute 'wheels': more than %d wheels", PLUGIN_NAME, MAX_WHEELS);
-    int id = mj_name2id(m, mjOBJ_BODY, tok);
-    if (id < 0) mju_error("%s: attribute 'wheels': no body named '%s' in the model", PLUGIN_NAME, tok);
-    c->body[c->n++] = id;
+  mjtNum tau;
+  if (!find_wheel(m, instance, c, msg)) return 0;
+  if (!read_number(m, instance, kCornering, 0, 0, &c->cornering, msg)) return 0;
+  if (!read_number(m, instance, kKcn, 0, 0, &c->k_cn, msg)) return 0;
+  if (!read_number(m, instance, kK1, 0, 0, &c->k1, msg)) return 0;
+  if (!read_number(m, instance, kK2, 0, 0, &c->k2, msg)) return 0;
+  if (!read_number(m, instance, kTauSlip, 0, 1, &tau, msg)) return 0;
+  if (!read_number(m, instance, kFz, 0, 0, &c->fz, msg)) return 0;
+  if (!read_number(m, instance, kVeps, V_EPS_MIN, 0, &c->v_eps, msg)) return 0;
+  if (!read_choice(m, instance, kLoad, "prescribed", "contact", &c->contact_load, msg)) return 0;
+  if (!read_choice(m, instance, kLaw, "compact", "smooth", &c->law, msg)) return 0;
+  c->radius = m->geom_size[3 * c->geom];
+  c->c_slip = spin_inertia(m, c->body) / (c->radius * c->radius) / tau;
+  c->nchain = dof_chain(m, c->body, c->chain);
+  return 1;
+}
+
+static Config* new_config(const mjModel* m) {
+  Config* c = (Config*)calloc(1, sizeof(Config));
+  if (!c) return NULL;
+  c->chain = (int*)calloc(m->nv > 0 ? m->nv : 1, sizeof(int));
+  if (!c->chain) {
+    free(c);
+    return NULL;
   }
-  if (c->n == 0) mju_error("%s: attribute 'wheels' names no body", PLUGIN_NAME);
-  parse_numbers(kRadius, attr(m, instance, kRadius), c->radius, c->n, 1);
-  parse_numbers(kCornering, attr(m, instance, kCornering), c->cornering, c->n, 0);
-  parse_numbers(kKcn, attr(m, instance, kKcn), c->k_cn, c->n, 0);
-  parse_numbers(kK1, attr(m, instance, kK1), c->k1, c->n, 0);
-  parse_numbers(kK2, attr(m, instance, kK2), c->k2, c->n, 0);
-  parse_numbers(kCslip, attr(m, instance, kCslip), c->c_slip, c->n, 1);
-  parse_numbers(kFz, attr(m, instance, kFz), c->fz, c->n, 0);
-  const char* load = attr(m, instance, kLoad);
-  if (!strcmp(load, "prescribed")) {
-    c->contact_load = 0;
-  } else if (!strcmp(load, "contact")) {
-    c->contact_load = 1;
-  } else {
-    mju_error("%s: attribute 'load' = \"%s\" is not a valid choice; valid choices: prescribed, contact", PLUGIN_NAME, load);
-  }
-  mjtNum eps[1];
-  parse_numbers(kVeps, attr(m, instance, kVeps), eps, 1, 1);
-  c->v_eps = eps[0];
+  return c;
+}
+
+static void free_config(Config* c) {
+  if (c) free(c->chain);
+  free(c);
 }
 
 static int nstate(const mjModel* m, int instance) {
-  Config c;
-  parse_config(m, instance, &c);
-  return c.n;
+  (void)m;
+  (void)instance;
+  return 1;  // the cached normal load
 }
 
 static int init(const mjModel* m, mjData* d, int instance) {
-  Config* c = (Config*)malloc(sizeof(Config));
-  if (!c) return -1;
-  parse_config(m, instance, c);
+  Config* c = new_config(m);
+  Message msg = {{0}};
+  if (!c) {
+    mju_warning("%s: out of memory", PLUGIN_NAME);
+    return -1;
+  }
+  if (!parse_config(m, instance, c, &msg)) {
+    mju_warning("%s", msg.text);
+    free_config(c);
+    return -1;
+  }
   d->plugin_data[instance] = (uintptr_t)c;
-  mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
-  for (int i = 0; i < c->n; i++) state[i] = c->fz[i];
+  d->plugin_state[m->plugin_stateadr[instance]] = c->fz;
   return 0;
 }
 
 static void destroy(mjData* d, int instance) {
-  free((void*)d->plugin_data[instance]);
+  free_config((Config*)d->plugin_data[instance]);
   d->plugin_data[instance] = 0;
 }
 
 static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
-  (void)m;
-  Config* c = (Config*)malloc(sizeof(Config));
-  memcpy(c, (const void*)src->plugin_data[instance], sizeof(Config));
+  const Config* s = (const Config*)src->plugin_data[instance];
+  Config* c = new_config(m);
+  if (c && s) {
+    int* chain = c->chain;
+    memcpy(c, s, sizeof(Config));
+    c->chain = chain;
+    memcpy(c->chain, s->chain, sizeof(int) * (m->nv > 0 ? m->nv : 1));
+  }
   dest->plugin_data[instance] = (uintptr_t)c;
 }
 
@@ -162,80 +238,91 @@ static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int
   (void)m;
   (void)instance;
   const Config* c = (const Config*)plugin_data;
-  for (int i = 0; i < c->n; i++) plugin_state[i] = c->fz[i];
+  plugin_state[0] = c ? c->fz : 0;
 }
 
-static mjtNum sat(mjtNum x, mjtNum eps) { return x / sqrt(x * x + eps * eps); }
-
-// Passive stage: add the wheel forces to qfrc_passive.
+// The configuration for the model being stepped (mujoco.rollout may step one
+// mjData with several models of one size); NULL, and no force, if it is not usable.
 static const Config* config_for(const mjModel* m, mjData* d, int instance) {
   Config* c = (Config*)d->plugin_data[instance];
-  if (c->model != m) parse_config(m, instance, c);
+  if (!c) return NULL;
+  if (c->model != m) {
+    Message msg;
+    if (!parse_config(m, instance, c, &msg)) {
+      c->model = NULL;
+      return NULL;
+    }
+  }
   return c;
 }
 
 static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   if (!(capability_bit & mjPLUGIN_PASSIVE)) return;
   const Config* c = config_for(m, d, instance);
-  const mjtNum* Fz = d->plugin_state + m->plugin_stateadr[instance];
+  if (!c) return;
+  const mjtNum Fz = d->plugin_state[m->plugin_stateadr[instance]];
+  const int b = c->body;
+  const mjtNum* xpos = d->xpos + 3 * b;
+  const mjtNum* xmat = d->xmat + 9 * b;
+  // Spin axis (local y) in world; heading h = axis x up, lateral n = up x h.
+  const mjtNum axis[3] = {xmat[1], xmat[4], xmat[7]};
+  mjtNum h[3] = {axis[1], -axis[0], 0};
+  const mjtNum hn = sqrt(h[0] * h[0] + h[1] * h[1]);
+  h[0] /= hn;
+  h[1] /= hn;
+  const mjtNum n[3] = {-h[1], h[0], 0};
+  // Velocities from the body's spatial velocity at its tree's centre of mass.
+  const mjtNum* pc = d->subtree_com + 3 * m->body_rootid[b];
+  const mjtNum* w = d->cvel + 6 * b;
+  const mjtNum* vlin = w + 3;
+  const mjtNum R = c->radius;
+  const mjtNum rB[3] = {xpos[0] - pc[0], xpos[1] - pc[1], xpos[2] - pc[2]};
+  mjtNum wxr[3];
+  mju_cross(wxr, w, rB);
+  const mjtNum vB[3] = {vlin[0] + wxr[0], vlin[1] + wxr[1], vlin[2] + wxr[2]};
+  const mjtNum rC[3] = {0, 0, -R};
+  mju_cross(wxr, w, rC);
+  const mjtNum vC[3] = {vB[0] + wxr[0], vB[1] + wxr[1], vB[2] + wxr[2]};
+  const mjtNum v_long = h[0] * vB[0] + h[1] * vB[1];
+  const mjtNum v_lat = n[0] * vB[0] + n[1] * vB[1];
+  const mjtNum v_slip = h[0] * vC[0] + h[1] * vC[1];
+  const mjtNum speed = sqrt(vB[0] * vB[0] + vB[1] * vB[1]);
   const mjtNum eps = c->v_eps;
-  for (int i = 0; i < c->n; i++) {
-    const int b = c->body[i];
-    const mjtNum* xpos = d->xpos + 3 * b;
-    const mjtNum* xmat = d->xmat + 9 * b;
-    // Spin axis (local y) in world; heading h = axis x up, lateral n = up x h.
-    const mjtNum axis[3] = {xmat[1], xmat[4], xmat[7]};
-    mjtNum h[3] = {axis[1], -axis[0], 0};
-    mjtNum hn = sqrt(h[0] * h[0] + h[1] * h[1]);
-    h[0] /= hn;
-    h[1] /= hn;
-    const mjtNum n[3] = {-h[1], h[0], 0};
-    // Velocity of the wheel centre and of the material point at the contact.
-    mjtNum vel[6];
-    mj_objectVelocity(m, d, mjOBJ_XBODY, b, vel, 0);
-    const mjtNum R = c->radius[i];
-    const mjtNum cpt[3] = {xpos[0], xpos[1], xpos[2] - R};
-    const mjtNum r[3] = {0, 0, -R};
-    mjtNum wxr[3];
-    mju_cross(wxr, vel, r);
-    const mjtNum vB[3] = {vel[3], vel[4], vel[5]};
-    const mjtNum vC[3] = {vB[0] + wxr[0], vB[1] + wxr[1], vB[2] + wxr[2]};
-    const mjtNum v_long = h[0] * vB[0] + h[1] * vB[1];
-    const mjtNum v_lat = n[0] * vB[0] + n[1] * vB[1];
-    const mjtNum v_slip = h[0] * vC[0] + h[1] * vC[1];
-    const mjtNum speed = sqrt(vB[0] * vB[0] + vB[1] * vB[1]);
-    // The thesis's law (agv_mj/wheel_law.py).
-    const mjtNum alpha = atan(v_lat / sqrt(v_long * v_long + eps * eps));
-    const mjtNum F_lat = -c->cornering[i] * alpha - c->k_cn[i] * Fz[i] * sat(v_lat, eps);
-    const mjtNum F_roll = -c->k1[i] * (1 + c->k2[i] * fabs(speed)) * Fz[i] * sat(v_long, eps);
-    const mjtNum F_slip = -c->c_slip[i] * v_slip;
-    mjtNum force[3], torque[3];
-    for (int k = 0; k < 3; k++) {
-      force[k] = F_slip * h[k] + F_lat * n[k];
-      torque[k] = F_roll * R * axis[k];
-    }
-    mj_applyFT(m, d, force, torque, cpt, b, d->qfrc_passive);
+  const mjtNum alpha = agv_slip_angle(v_long, v_lat, eps, c->law);
+  const mjtNum F_lat = agv_lateral_force(alpha, c->cornering, v_lat, Fz, c->k_cn, eps, c->law);
+  const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, c->k1, c->k2, eps, c->law);
+  const mjtNum F_slip = -c->c_slip * v_slip;
+  mjtNum force[3], torque[3];
+  for (int k = 0; k < 3; k++) {
+    force[k] = F_slip * h[k] + F_lat * n[k];
+    torque[k] = F_roll * R * axis[k];
+  }
+  // Generalised force of the wrench at the contact point: J^T (f, tau) through the dof motions cdof.
+  const mjtNum rP[3] = {rB[0], rB[1], rB[2] - R};
+  mjtNum tc[3];
+  mju_cross(tc, rP, force);
+  for (int k = 0; k < 3; k++) tc[k] += torque[k];
+  for (int i = 0; i < c->nchain; i++) {
+    const int j = c->chain[i];
+    const mjtNum* cd = d->cdof + 6 * j;
+    d->qfrc_passive[j] += (cd[0] * tc[0] + cd[1] * tc[1] + cd[2] * tc[2]) + (cd[3] * force[0] + cd[4] * force[1] + cd[5] * force[2]);
   }
 }
 
-// After the step's solver: cache the wheels' normal contact forces (contact mode).
+// After the step's solver: cache the wheel's normal contact force (contact mode).
 static void advance(const mjModel* m, mjData* d, int instance) {
   const Config* c = config_for(m, d, instance);
-  if (!c->contact_load) return;
-  mjtNum* Fz = d->plugin_state + m->plugin_stateadr[instance];
-  for (int i = 0; i < c->n; i++) Fz[i] = 0;
+  if (!c || !c->contact_load) return;
+  mjtNum Fz = 0;
   for (int k = 0; k < d->ncon; k++) {
     const mjContact* con = d->contact + k;
-    const int b1 = m->geom_bodyid[con->geom[0]], b2 = m->geom_bodyid[con->geom[1]];
-    for (int i = 0; i < c->n; i++) {
-      if (c->body[i] == b1 || c->body[i] == b2) {
-        mjtNum f6[6];
-        mj_contactForce(m, d, k, f6);
-        Fz[i] += f6[0];
-        break;
-      }
+    if (con->geom[0] == c->geom || con->geom[1] == c->geom) {
+      mjtNum f6[6];
+      mj_contactForce(m, d, k, f6);
+      Fz += f6[0];
     }
   }
+  d->plugin_state[m->plugin_stateadr[instance]] = Fz;
 }
 
 mjPLUGIN_LIB_INIT(agv_mj_wheel_law) {

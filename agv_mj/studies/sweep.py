@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
-from agv_mj.errors import Problem, SpecError
 from agv_mj.formats.validate import parse
 from agv_mj.formats.files import atomic_write, read_toml
 from agv_mj.formats.signals import Schedule
@@ -25,7 +24,7 @@ from agv_mj.formats.sweep import SweepFile
 from agv_mj.formats.trace import Trace
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
-from agv_mj.vehicle.load import parse_spec
+from agv_mj.vehicle.load import parse_spec, set_path
 
 
 @dataclass(frozen=True)
@@ -36,25 +35,6 @@ class Sweep:
     grid: dict
     variants: list[dict]
     specs: list[VehicleSpec]
-
-
-def _set_path(doc: dict, key: str, value, file: str) -> None:
-    parts = key.split(".")
-    node = doc
-    i = 0
-    while i < len(parts) - 1:
-        p = parts[i]
-        if p == "units" and isinstance(node.get("units"), list):
-            name = parts[i + 1]
-            match = [u for u in node["units"] if u.get("name") == name]
-            if not match:
-                raise SpecError([Problem(file, f"grid.{key}", None, f"names no unit {name!r}", choices=tuple(u.get("name") for u in node["units"]))])
-            node = match[0]
-            i += 2
-            continue
-        node = node.setdefault(p, {})
-        i += 1
-    node[parts[-1]] = value
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -69,7 +49,7 @@ def load_sweep(path: str | Path) -> Sweep:
         d = copy.deepcopy(base)
         var = dict(zip(keys, combo))
         for k, v in var.items():
-            _set_path(d, k, v, file)
+            set_path(d, k, v, file, f"grid.{k}")
         specs.append(parse_spec(d, file=f"{model_path} with {var}"))
         variants.append(var)
     duration = float(sf.sweep.duration_s or (specs[0].inputs.duration_s if specs[0].inputs else 5.0))

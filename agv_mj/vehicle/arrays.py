@@ -4,25 +4,46 @@ Per-unit arrays have shape ``(n,)`` in the spec's (thesis) order. Geometry of a
 unit (ISO 8855 body frame): joint A at ``(ax, ay)``; at heading ``psi`` (the
 effective steering angle, or a caster's swivel angle) the wheel heading is
 ``h = (cos psi, sin psi)``, its lateral ``n = (-sin psi, cos psi)``, and the
-contact point ``P = A + d (c1 h + c2 n)``: ``c1 = -1`` for a caster (the
-wheel trails), ``c2 = sign(y)`` for Type A (offset outwards), ``c1 = 1`` for
-Type B (offset ahead along the heading).
+wheel centre and contact point ``P = A + d (c1 h + c2 n)``: ``c1 = -1`` for a
+caster (the wheel trails), ``c2 = sign(y)`` for Type A (offset outwards),
+``c1 = 1`` for Type B (offset ahead along the heading).
+
+A unit's angle is a *state* (with its own rate in the generalised speeds)
+when it is a free caster or a steered unit with ``steering = "servo"``; a held
+caster keeps its initial angle and an ``ideal`` steered unit takes the
+commanded angle at once (quasi-static, no steering-rate terms).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.vehicle import loads
-from agv_mj.vehicle.mass import base_mass_matrix
+from agv_mj.vehicle.mass import mass_layout
+
+STEER_DEFAULT_HZ = 25.0  # servo bandwidth without steering-motor data
+STEER_STALL_ANGLE_RAD = 0.05  # the servo reaches stall torque at this angle error
+
+
+def servo_gains(u, axis_inertia_kgm2: float) -> tuple[float, float, float]:
+    """``(kp, kv, torque limit)`` of a steering servo: the motor's stall torque over 0.05 rad
+    (else a 25 Hz loop on the steered inertia), critically damped; limit the stall torque (else none)."""
+    if u.steer_motor is not None:
+        kp, limit = u.steer_motor.stall_torque_Nm / STEER_STALL_ANGLE_RAD, u.steer_motor.stall_torque_Nm
+    else:
+        kp, limit = u.steer_inertia_kgm2 * (2 * math.pi * STEER_DEFAULT_HZ) ** 2, math.inf
+    return kp, 2.0 * math.sqrt(kp * axis_inertia_kgm2), limit
 
 
 class VehicleArrays:
-    """Per-unit and body constants of a spec (see module docstring)."""
+    """Per-unit and body constants of a spec under the model options (see module docstring)."""
 
-    def __init__(self, spec: VehicleSpec):
-        self.spec = spec
+    def __init__(self, spec: VehicleSpec, options: ModelOptions = ModelOptions()):
+        self.spec, self.options = spec, options
         us = spec.units
         self.n = n = len(us)
         self.names = [u.name for u in us]
@@ -33,8 +54,6 @@ class VehicleArrays:
         self.is_caster = np.array([u.kind == "caster" for u in us])
         self.is_steered = np.array([u.steered for u in us])
         self.is_driven = np.array([u.driven for u in us])
-        self.caster_idx = np.flatnonzero(self.is_caster)
-        self.nc = len(self.caster_idx)
         self.c1 = np.zeros(n)
         self.c2 = np.zeros(n)
         self.cos_lam = np.ones(n)
@@ -46,7 +65,14 @@ class VehicleArrays:
             elif u.steering is not None:
                 self.c1[i] = 1.0
                 self.cos_lam[i] = np.cos(u.steering.inclination_rad)
-        # Lateral law: tyre (cornering stiffness) or Coulomb side friction.
+        self._laws(us)
+        self._angles(us, options)
+        self._masses(spec, options)
+        self.F_static = loads.static_loads(spec)
+
+    def _laws(self, us) -> None:
+        """Force-law constants: tyre or Coulomb side law, rolling resistance, motor, spin added mass."""
+        n, f = self.n, lambda g: np.array([g(u) for u in us], dtype=float)  # noqa: E731
         self.C_alpha = np.zeros(n)
         self.k_cn = np.zeros(n)
         for i, u in enumerate(us):
@@ -69,10 +95,39 @@ class VehicleArrays:
         self.I_B = f(lambda u: u.spin_inertia_kgm2)
         # Added mass of spin inertia along each heading (docs/model.md, reflected inertia).
         self.k_spin = (self.I_B + self.J * self.N**2) / self.R**2
-        self.I_c = f(lambda u: u.steer_inertia_kgm2 if u.kind == "caster" else 0.0)[self.caster_idx]
-        self.zeta0 = np.array([us[i].caster.initial_angle_rad for i in self.caster_idx])
-        self.F_static = loads.static_loads(spec)
-        # Body: roll only at 4 DOF (a sprung mass below 4 DOF rides rigidly).
+
+    def _angles(self, us, options: ModelOptions) -> None:
+        """Which unit angles are states, and the initial angle of every unit."""
+        servo = options.steering == "servo"
+        self.has_state = np.array([(u.kind == "caster" and u.caster.swivel == "free") or (u.steered and servo) for u in us])
+        self.is_ideal = self.is_steered & ~self.has_state
+        self.sw_idx = np.flatnonzero(self.has_state)
+        self.nsw = len(self.sw_idx)
+        self.k = 4 + self.nsw
+        self.psi0 = np.array([u.caster.initial_angle_rad if u.kind == "caster" else 0.0 for u in us])
+
+    def _masses(self, spec: VehicleSpec, options: ModelOptions) -> None:
+        """The mass layout as the rigid part (chassis, driving wheels, forks, sprung mass) and the unit bodies."""
+        lay = mass_layout(spec, options.unit_masses)
+        self.layout = lay
+        n = self.n
+        self.m_w = np.zeros(n)  # a unit's wheel mass at its (moving) centre; driving wheels are rigid
+        self.izz_u = np.zeros(n)  # inertia about the steering axis turning with the unit's angle
+        cx, cy = lay.chassis_com_m[:2]
+        m_R, S, I_R = lay.chassis_mass_kg + lay.sprung_mass_kg, np.array([lay.chassis_mass_kg * cx, lay.chassis_mass_kg * cy]), lay.chassis_inertia_kgm2[2] + lay.chassis_mass_kg * (cx * cx + cy * cy) + lay.sprung_yaw_inertia_kgm2
+        for i, (u, ub) in enumerate(zip(spec.units, lay.units)):
+            A, Bc = np.array(ub.joint_a_m[:2]), np.array(ub.wheel_centre_m[:2])
+            m_R += ub.fork_mass_kg
+            S += ub.fork_mass_kg * A
+            I_R += ub.fork_mass_kg * (A @ A)
+            if u.kind == "driving":
+                m_R += ub.wheel_mass_kg
+                S += ub.wheel_mass_kg * Bc
+                I_R += ub.wheel_mass_kg * (Bc @ Bc) + ub.wheel_inertia_kgm2[2]
+            else:
+                self.m_w[i] = ub.wheel_mass_kg
+                self.izz_u[i] = lay.unit_yaw_inertia(i)
+        self.m_R, self.S_R, self.I_R = float(m_R), S, float(I_R)
         b = spec.body
         self.m, self.h_g = b.mass_kg, b.cg_height_m
         self.dof = spec.dof
@@ -83,25 +138,47 @@ class VehicleArrays:
         self.Ixz = b.roll_yaw_product_kgm2 if roll else 0.0
         self.Cphi = b.roll_stiffness_Nm_per_rad if roll else 0.0
         self.Lp = b.roll_damping_Nms_per_rad if roll else 0.0
-        self.Iz = b.yaw_inertia_kgm2
-        # Columns of the acceleration vector (u', v', p', r', zeta''...) that are free at this DOF.
+        # Columns of the generalised accelerations (u', v', p', r', psi''...) that are free at this DOF.
         self.free = [0, 1, 2, 3] if roll else ([0, 1, 3] if spec.dof == 3 else [0, 3])
-        self.free += [4 + k for k in range(self.nc)]
-        self.M0 = base_mass_matrix(self.m, self.ms, self.hs, self.Ix, self.Ixz, self.Iz, self.I_c)
+        self.free += [4 + j for j in range(self.nsw)]
+        # Steering servos (servo mode): gains on the unit's inertia about its axis, with the wheel mass's offset.
+        self.kp, self.kv, self.tau_max = np.zeros(n), np.zeros(n), np.full(n, np.inf)
+        for i, u in enumerate(spec.units):
+            if u.steered and self.has_state[i]:
+                self.kp[i], self.kv[i], self.tau_max[i] = servo_gains(u, self.izz_u[i] + self.m_w[i] * self.d[i] ** 2)
+        self.M0 = self._constant_mass_matrix()
 
-    def headings(self, steer: np.ndarray, zeta: np.ndarray) -> np.ndarray:
-        """Heading ``psi`` of every unit, ``(B, n)``: effective steering angle (Type B), or caster swivel angle."""
-        psi = np.where(self.is_steered, np.arctan(self.cos_lam * np.tan(steer)), 0.0)
-        if self.nc:
-            psi[:, self.caster_idx] = zeta
+    def _constant_mass_matrix(self) -> np.ndarray:
+        """The rigid part (mass ``m_R`` with first moment ``S`` about the origin, yaw inertia ``I_R``), roll, unit inertias."""
+        M = np.zeros((self.k, self.k))
+        Sx, Sy = self.S_R
+        M[0, 0] = M[1, 1] = self.m_R
+        M[0, 3] = M[3, 0] = -Sy
+        M[1, 3] = M[3, 1] = Sx
+        M[1, 2] = M[2, 1] = -self.ms * self.hs
+        M[2, 2] = self.Ix
+        M[2, 3] = M[3, 2] = -self.Ixz
+        M[3, 3] = self.I_R + self.izz_u.sum()
+        for j, i in enumerate(self.sw_idx):
+            M[3, 4 + j] = M[4 + j, 3] = self.izz_u[i]
+            M[4 + j, 4 + j] = self.izz_u[i]
+        return M
+
+    # ------------------------------------------------------------- geometry
+
+    def headings(self, steer: np.ndarray, psi_state: np.ndarray) -> np.ndarray:
+        """Heading ``psi`` of every unit, ``(B, n)``: the state angles, the commanded (effective) steering angle, or the fixed angle."""
+        psi = np.where(self.is_ideal, np.arctan(self.cos_lam * np.tan(steer)), self.psi0)
+        if self.nsw:
+            psi[:, self.sw_idx] = psi_state
         return psi
 
+    def effective_steer(self, steer: np.ndarray) -> np.ndarray:
+        """The ground heading a commanded column angle gives (Type B: ``atan(cos(lambda) tan(delta))``)."""
+        return np.arctan(self.cos_lam * np.tan(steer))
+
     def contact_points(self, c: np.ndarray, s: np.ndarray):
-        """Offset ``(ox, oy)`` of the contact point from joint A and the point ``(px, py)``, for headings ``(c, s)``."""
+        """Offset ``(ox, oy)`` of the wheel centre (and contact point) from joint A and the point ``(px, py)``, for headings ``(c, s)``."""
         ox = self.d * (self.c1 * c - self.c2 * s)
         oy = self.d * (self.c1 * s + self.c2 * c)
         return ox, oy, self.ax + ox, self.ay + oy
-
-    def spin_points(self, px, py):
-        """Where each wheel's spin added mass acts: joint A for a caster (its spin follows A's velocity along h), else the contact point."""
-        return np.where(self.is_caster, self.ax, px), np.where(self.is_caster, self.ay, py)

@@ -22,6 +22,7 @@ from agv_mj.formats.files import read_toml
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.vehicle import GRAVITY_MPS2, Unit, VehicleSpec
 from agv_mj.vehicle import loads
+from agv_mj.vehicle.mass import LayoutError, mass_layout
 
 
 def _thesis_to_iso_unit(u: Unit) -> Unit:
@@ -129,6 +130,13 @@ def parse_spec(doc: dict, *, file: str = "<memory>") -> VehicleSpec:
     problems = loads.check_load_model(spec, file)
     if not problems:
         problems = loads.check_supported(spec, file)
+    if not problems:
+        for mode in ("distributed", "lumped"):
+            try:
+                mass_layout(spec, mode)
+            except LayoutError as e:
+                problems = [Problem(file, e.args[0], e.args[1], e.args[2])]
+                break
     if problems:
         raise SpecError(problems)
     return spec
@@ -160,3 +168,36 @@ def load_inputs(path: str | Path, spec: VehicleSpec) -> Schedule:
     if problems:
         raise SpecError(problems)
     return schedule_in_iso(f.inputs, spec.source_frame)
+
+
+def set_path(doc: dict, key: str, value, file: str, where: str) -> None:
+    """Set ``key`` (``a.b.c``; ``units.<name>`` picks the unit of that name) in a vehicle document; a unit it names must exist."""
+    parts = key.split(".")
+    node = doc
+    i = 0
+    while i < len(parts) - 1:
+        p = parts[i]
+        if p == "units" and isinstance(node.get("units"), list):
+            name = parts[i + 1]
+            match = [u for u in node["units"] if isinstance(u, dict) and u.get("name") == name]
+            if not match:
+                names = [str(u.get("name")) for u in node["units"] if isinstance(u, dict)]
+                raise SpecError([Problem(file, where, None, f"names no unit {name!r}", choices=tuple(names), hint=did_you_mean(name, names))])
+            node = match[0]
+            i += 2
+            continue
+        nxt = node.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise SpecError([Problem(file, where, None, f"{p!r} is a value, not a table: {key!r} cannot be set")])
+        node = nxt
+        i += 1
+    node[parts[-1]] = value
+
+
+def load_spec_with(path: Path, overrides: dict, file: str, what: str) -> VehicleSpec:
+    """A vehicle file with some of its fields replaced (``overrides``: key path -> value), validated as a whole."""
+    doc = read_toml(path, what=what)
+    for k, v in overrides.items():
+        set_path(doc, k, v, file, f"overrides.{k}")
+    label = str(path) + (f" with {dict(overrides)} from {file}" if overrides else "")
+    return parse_spec(doc, file=label)

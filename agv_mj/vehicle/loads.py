@@ -33,6 +33,7 @@ from agv_mj.formats.validate import did_you_mean
 from agv_mj.formats.vehicle import GRAVITY_MPS2, VehicleSpec
 
 _SHARE_SUM_TOL = 1e-6
+NEGATIVE_LOAD_TOL_N = 1e-9  # below this a static load is taken as 0 (rounding), beyond it refused
 
 
 def contact_points(spec: VehicleSpec) -> np.ndarray:
@@ -80,7 +81,10 @@ def static_loads(spec: VehicleSpec) -> np.ndarray:
         return np.full(n, W / n)
     if spec.load.shares:
         return W * np.asarray([float(spec.load.shares[u.name]) for u in spec.units])
-    return _solve(support_matrix(spec), np.array([W, 0.0, 0.0]))
+    F = _solve(support_matrix(spec), np.array([W, 0.0, 0.0]))
+    # Rounding leaves an unloaded wheel at a few 1e-13 N either side of 0: that is 0.
+    # A real negative load (mass centre outside the support) is refused by check_supported.
+    return np.where(np.abs(F) < NEGATIVE_LOAD_TOL_N, 0.0, F)
 
 
 def transfer_matrix(spec: VehicleSpec) -> np.ndarray:
@@ -162,7 +166,7 @@ def check_supported(spec: VehicleSpec, file: str) -> list[Problem]:
     F = static_loads(spec)
     out = []
     for u, f in zip(spec.units, F):
-        if f < -1e-9:
+        if f < -NEGATIVE_LOAD_TOL_N:
             out.append(
                 Problem(file, f"load ({u.name})", round(float(f), 6), "static load is negative: the mass centre lies outside the support polygon", hint="check positions; the body frame origin is below the mass centre")
             )

@@ -1,36 +1,56 @@
-"""The thesis's wheel-ground force law on plain arrays (shared by both engines).
+"""The thesis's wheel-ground force law on plain arrays (the numpy reference both engines follow).
 
 Every function takes arrays of one broadcastable shape ``(..., n)`` (batch and
 wheels) and returns arrays of that shape. Conventions: ``v_long`` is the
 contact-point velocity along the wheel heading, ``v_lat`` across it (ISO 8855:
 positive to the wheel's left); forces are along the same axes, on the vehicle.
 
-Low-speed regularisation (the thesis's own start from rest is 0/0 in the slip
-angle). With ``eps`` = ``v_eps_mps`` (default 0.05 m/s):
+Low-speed regularisation (``docs/model.md``, low-speed regularisation): the
+thesis's slip angle is 0/0 at rest and its Coulomb laws jump. With ``eps``
+(``v_eps_mps``) and ``law``:
 
-* slip angle ``alpha = atan(v_lat / sqrt(v_long^2 + eps^2))``: exactly 0 at
-  rest, within (eps/v)^2 / 2 of ``atan2(v_lat, |v_long|)`` at speed v, and a
-  lateral damper ``C_alpha / eps`` near standstill instead of a singularity;
-* Coulomb laws (rolling resistance, caster side friction, motor static
-  friction) use ``sat(x) = x / sqrt(x^2 + eps^2)`` instead of ``sign(x)``, so
-  they vanish at rest and are smooth enough for RK4.
+* ``compact`` (default): the thesis's law exactly wherever the speed is at
+  least ``eps``; below it, C1 polynomial blends: ``|x|`` becomes
+  ``(x^2 + eps^2) / (2 eps)`` (so the slip angle
+  ``atan(v_lat / |v_long|)`` is well-posed at rest) and ``sign(x)`` becomes
+  ``(x / eps) (3 - (x / eps)^2) / 2``. No bias at working speeds; near rest a
+  lateral damper ``2 C_alpha / eps``;
+* ``smooth``: ``sqrt(x^2 + eps^2)`` and ``x / sqrt(x^2 + eps^2)`` everywhere:
+  a relative bias of about ``(eps / v)^2 / 2`` at speed v (8 % at 0.12 m/s with
+  eps = 0.05 m/s), a lateral damper ``C_alpha / eps`` near rest.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from agv_mj.formats.options import V_EPS_MPS
+LAWS = ("compact", "smooth")
 
 
-def sat(x, eps):
-    """Smooth sign: ``x / sqrt(x^2 + eps^2)``; 0 at 0, -> +-1 for |x| >> eps."""
-    return x / np.sqrt(x * x + eps * eps)
+def sat(x, eps, law: str = "compact"):
+    """Regularised ``sign(x)``: 0 at 0, exactly +-1 for ``|x| >= eps`` (compact) or -> +-1 for ``|x| >> eps`` (smooth)."""
+    if law == "smooth":
+        return x / np.sqrt(x * x + eps * eps)
+    z = x / eps
+    return np.where(np.abs(z) >= 1.0, np.sign(z), 0.5 * z * (3.0 - z * z))
 
 
-def slip_angle(v_long, v_lat, eps=V_EPS_MPS):
-    """Regularised slip angle [rad] (see module docstring)."""
-    return np.arctan(v_lat / np.sqrt(v_long * v_long + eps * eps))
+def soft_abs(x, eps, law: str = "compact"):
+    """Regularised ``|x|``: at least ``eps / 2`` (compact; exactly ``|x|`` for ``|x| >= eps``) or ``sqrt(x^2 + eps^2)`` (smooth)."""
+    if law == "smooth":
+        return np.sqrt(x * x + eps * eps)
+    ax = np.abs(x)
+    return np.where(ax >= eps, ax, (x * x + eps * eps) / (2.0 * eps))
+
+
+def rest_slopes(law: str) -> tuple[float, float]:
+    """``(lateral, sign)`` slopes at rest in units of ``1 / eps``: the slip angle's ``d alpha / d v_lat`` and ``d sat / dx``."""
+    return (2.0, 1.5) if law == "compact" else (1.0, 1.0)
+
+
+def slip_angle(v_long, v_lat, eps, law: str = "compact"):
+    """Slip angle [rad]: ``atan(v_lat / |v_long|)`` with ``|.|`` regularised (see module docstring)."""
+    return np.arctan(v_lat / soft_abs(v_long, eps, law))
 
 
 def lateral_force(alpha, cornering_stiffness):
@@ -38,9 +58,9 @@ def lateral_force(alpha, cornering_stiffness):
     return -cornering_stiffness * alpha
 
 
-def coulomb_side_force(v_lat, F_z, k_cn, eps=V_EPS_MPS):
+def coulomb_side_force(v_lat, F_z, k_cn, eps, law: str = "compact"):
     """Caster side friction ``-k_cn F_z sat(v_lat)`` [N]: opposes the side slip (docs/model.md, caster side force)."""
-    return -k_cn * F_z * sat(v_lat, eps)
+    return -k_cn * F_z * sat(v_lat, eps, law)
 
 
 def rolling_coefficient(speed, k1, k2):
@@ -48,22 +68,27 @@ def rolling_coefficient(speed, k1, k2):
     return k1 * (1.0 + k2 * np.abs(speed))
 
 
-def rolling_force(v_long, speed, F_z, k1, k2, eps=V_EPS_MPS):
+def rolling_force(v_long, speed, F_z, k1, k2, eps, law: str = "compact"):
     """Rolling resistance ``-f_r F_z sat(v_long)`` [N], against rolling."""
-    return -rolling_coefficient(speed, k1, k2) * F_z * sat(v_long, eps)
+    return -rolling_coefficient(speed, k1, k2) * F_z * sat(v_long, eps, law)
 
 
-def motor_force(current, omega, radius, K_T, N, D, T_f, eps_omega):
+def motor_force(current, omega, radius, K_T, N, D, T_f, eps_omega, law: str = "compact"):
     """Drive force at the contact [N] from a current-driven DC motor (thesis eq. 4.13).
 
     ``(N / R) (K_T I - D N omega - T_f sat(N omega))``; the inertia term
     ``J N omega'`` is not here: with pure rolling it is an added mass
-    ``(J N^2 + I_B) / R^2`` along the heading (docs/model.md, reflected inertia), which the engines
-    put in their mass matrix (MuJoCo: armature on a spinning wheel).
+    ``(J N^2 + I_B) / R^2`` along the heading (docs/model.md, reflected inertia),
+    which the engines put in their mass matrix (MuJoCo: armature on a spinning wheel).
     """
-    return (N / radius) * (K_T * current - D * N * omega - T_f * sat(N * omega, eps_omega))
+    return (N / radius) * (K_T * current - D * N * omega - T_f * sat(N * omega, eps_omega, law))
 
 
 def voltage_to_current(voltage, omega, N, k_e, resistance):
     """Armature current of a voltage-driven motor, inductance neglected: ``(V - k_e N omega) / R_a``."""
     return (voltage - k_e * N * omega) / resistance
+
+
+def servo_torque(target, angle, rate, kp, kv, limit):
+    """Steering servo ``clip(kp (target - angle) - kv rate, -limit, limit)`` [N m] (both engines: MuJoCo's position actuator)."""
+    return np.clip(kp * (target - angle) - kv * rate, -limit, limit)

@@ -1,0 +1,176 @@
+"""Running a compiled vehicle: the whole run in MuJoCo's compiled loop, and the per-step reference loop.
+
+Both paths step at the nominal times ``t_k = k dt`` with the controls of those
+times and take the trace from the model's sensors at the output times
+(:mod:`agv_mj.mujoco.build`, ``add_sensors``), so they give the same trace bit
+for bit (a test holds them to it):
+
+* :func:`run_compiled` (the native plugin): every control of the run is one
+  array computed before it starts (the signals are evaluated on arrays of
+  times), and ``mujoco.rollout`` steps through it in chunks, each one from an
+  output time or a change of an ideal steering angle (which turns a fork in
+  the model) to the next; the warm start carries over between chunks;
+* :func:`run_reference` (any law; the Python law needs it): ``mj_step`` from
+  Python, one step at a time.
+
+After each chunk MuJoCo's warnings are read: an instability or a bad value
+stops the run with an error that names the time and the quantity.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from agv_mj.errors import EngineError
+from agv_mj.formats.trace import Trace
+from agv_mj.vehicle import wheel_law
+
+# MuJoCo's warnings that make a run meaningless, and what to do about each.
+WARNINGS = {
+    mujoco.mjtWarning.mjWARN_BADQACC: ("a non-finite acceleration", "the model went unstable: shorten timestep_s, or check the vehicle's stiffness, masses and servo gains"),
+    mujoco.mjtWarning.mjWARN_BADQVEL: ("a non-finite or huge velocity", "shorten timestep_s, or check the vehicle's stiffness and masses"),
+    mujoco.mjtWarning.mjWARN_BADQPOS: ("a non-finite or huge position", "shorten timestep_s, or check the inputs"),
+    mujoco.mjtWarning.mjWARN_BADCTRL: ("a non-finite control", "check the inputs (a signal gives NaN or inf)"),
+    mujoco.mjtWarning.mjWARN_CONTACTFULL: ("the contact buffer overflowed", "a model error: report it"),
+    mujoco.mjtWarning.mjWARN_CNSTRFULL: ("the constraint buffer overflowed", "a model error: report it"),
+}
+
+
+def check_warnings(d: mujoco.MjData, t: float) -> None:
+    """Raise :class:`EngineError` for any of :data:`WARNINGS` that MuJoCo raised (then clear the counters)."""
+    for w, (what, fix) in WARNINGS.items():
+        info = d.warning[int(w)]
+        if info.number:
+            raise EngineError(f"MuJoCo stopped the run before t = {t:.4g} s: {what} (warning {w.name}, {info.number} times, index {info.lastinfo}); {fix}")
+
+
+def _unwrapped(a: np.ndarray) -> np.ndarray:
+    return np.unwrap(a, axis=0)
+
+
+def trace_from_sensors(sim, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray) -> Trace:
+    """The trace from the sensor rows ``sens`` (``(k, nsensordata)``), controls ``(k, nu)`` and loads ``(k, n)`` at the output times ``t``."""
+    col = sim.sensor_columns
+    g = lambda name: sens[:, col[name]]  # noqa: E731
+    pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_linvel"), g("origin_angvel")
+    w, x, y, z = quat.T
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    p = np.zeros(len(t))
+    if "roll_angle" in col:
+        roll = roll + g("roll_angle")[:, 0]
+        p = g("roll_rate")[:, 0]
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    body = {
+        "X_m": pos[:, 0], "Y_m": pos[:, 1], "yaw_rad": yaw, "roll_rad": roll,
+        "u_mps": cy * lin[:, 0] + sy * lin[:, 1], "v_mps": -sy * lin[:, 0] + cy * lin[:, 1], "p_radps": p, "r_radps": ang[:, 2],
+    }
+    names = [u.name for u in sim.spec.units]
+    axis = np.stack([g(f"{u}_axis") for u in names], axis=1)  # (k, n, 3)
+    vB = np.stack([g(f"{u}_linvel") for u in names], axis=1)
+    om = np.stack([g(f"{u}_angvel") for u in names], axis=1)
+    spin = np.stack([g(f"{u}_spin")[:, 0] for u in names], axis=1)
+    hn = np.hypot(axis[..., 0], axis[..., 1])
+    hx, hy = axis[..., 1] / hn, -axis[..., 0] / hn
+    R = sim.law.R
+    # Contact material point: v_C = v_B + omega x (0, 0, -R).
+    vCx, vCy = vB[..., 0] - om[..., 1] * R, vB[..., 1] + om[..., 0] * R
+    v_long, v_lat = hx * vB[..., 0] + hy * vB[..., 1], -hy * vB[..., 0] + hx * vB[..., 1]
+    law, eps = sim.law.law, sim.law.v_eps
+    alpha = wheel_law.slip_angle(v_long, v_lat, eps, law)
+    F_lat = wheel_law.lateral_force(alpha, sim.law.C_alpha) + wheel_law.coulomb_side_force(v_lat, F_z, sim.law.k_cn, eps, law)
+    heading = np.arctan2(hy, hx) - yaw[:, None]
+    per = {
+        "slip_rad": alpha, "F_lat_N": F_lat, "F_long_N": -sim.law.c_slip * (hx * vCx + hy * vCy), "F_z_N": F_z, "omega_radps": spin,
+        "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))), "current_A": sim.currents(ctrl, spin),
+    }
+    body["yaw_rad"] = _unwrapped(body["yaw_rad"])
+    return Trace.from_arrays(t, body, per, names, "mujoco", sim.meta)
+
+
+def _samples(sim, duration_s: float, output_dt_s: float):
+    dt = sim.model.opt.timestep
+    n_out = int(round(duration_s / output_dt_s))
+    per_out = max(1, int(round(output_dt_s / dt)))
+    return dt, n_out, per_out
+
+
+def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None) -> Trace:
+    """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring)."""
+    if sim.force_law != "plugin":
+        raise EngineError("the compiled runner needs the native plugin law; the Python law runs in run_reference")
+    m = sim.model
+    dt, n_out, per_out = _samples(sim, duration_s, output_dt_s)
+    K = n_out * per_out
+    ctrl, ideal = sim.controls(schedule, np.arange(K + 1) * dt)
+    # Chunk starts: every output step, and every step where an ideal steering angle changes.
+    starts = set(range(0, K, per_out))
+    if ideal.shape[1]:
+        starts |= set(np.flatnonzero(np.any(ideal[1:K] != ideal[: K - 1], axis=1)) + 1)
+    starts = sorted(starts)
+    d = sim.initial_data()
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros(mujoco.mj_stateSize(m, full))
+    mujoco.mj_getState(m, d, state, full)
+    sens = np.zeros((n_out + 1, m.nsensordata))
+    F_z = np.zeros((n_out + 1, sim.law.n))
+    for c, k0 in enumerate(starts):
+        k1 = starts[c + 1] if c + 1 < len(starts) else K
+        if k0 % per_out == 0:
+            F_z[k0 // per_out] = state_plugin(sim, state)
+        sim.set_ideal(m, ideal[k0])
+        st, sd = rollout.rollout(m, d, state[None], ctrl[None, k0:k1], initial_warmstart=d.qacc_warmstart[None].copy())
+        check_warnings(d, k1 * dt)
+        if k0 % per_out == 0:
+            sens[k0 // per_out] = sd[0, 0]
+        state = st[0, -1]
+        if progress is not None and k1 % (50 * per_out) == 0:
+            progress(k1 / K)
+    # The last sample: the final state with the controls of that time.
+    F_z[n_out] = state_plugin(sim, state)
+    d.ctrl[:] = ctrl[K]
+    sim.set_ideal(m, ideal[K])
+    mujoco.mj_forward(m, d)
+    sens[n_out] = d.sensordata
+    if progress is not None:
+        progress(1.0)
+    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt)
+
+
+def state_plugin(sim, state: np.ndarray) -> np.ndarray:
+    """The cached normal loads (the plugin's state) inside a full physics state vector."""
+    return state[sim.plugin_offset + sim.plugin_state]
+
+
+def run_reference(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None) -> Trace:
+    """One ``mj_step`` at a time from Python (the reference path; the Python law runs only here)."""
+    m = sim.model
+    dt, n_out, per_out = _samples(sim, duration_s, output_dt_s)
+    K = n_out * per_out
+    ctrl, ideal = sim.controls(schedule, np.arange(K + 1) * dt)
+    d = sim.initial_data()
+    sens = np.zeros((n_out + 1, m.nsensordata))
+    F_z = np.zeros((n_out + 1, sim.law.n))
+
+    def sample(j: int) -> None:
+        d.ctrl[:] = ctrl[j * per_out]
+        sim.set_ideal(m, ideal[j * per_out])
+        mujoco.mj_forward(m, d)
+        sens[j] = d.sensordata
+        F_z[j] = sim.loads(d)
+
+    with sim.stepping():
+        sim.law.F_z = sim.law.F_static.copy()
+        sample(0)
+        for j in range(1, n_out + 1):
+            for k in range((j - 1) * per_out, j * per_out):
+                d.ctrl[:] = ctrl[k]
+                sim.set_ideal(m, ideal[k])
+                sim.step(d)
+            check_warnings(d, j * per_out * dt)
+            sample(j)
+            if progress is not None and (j % 50 == 0 or j == n_out):
+                progress(j / n_out)
+    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt)

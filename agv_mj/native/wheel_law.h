@@ -1,0 +1,48 @@
+// The thesis's wheel-ground force law, shared by the MuJoCo plugin (wheel_law.c)
+// and the compiled analytic engine. The numpy reference is
+// agv_mj/vehicle/wheel_law.py; every function here is written with the same
+// operations in the same order, so the twins agree bit for bit.
+//
+// Low-speed regularisation (docs/model.md): with eps = v_eps,
+//   compact: |x| -> (x^2 + eps^2) / (2 eps) and sign(x) -> (x/eps)(3 - (x/eps)^2)/2
+//            below eps, the thesis's law exactly from eps on;
+//   smooth:  |x| -> sqrt(x^2 + eps^2), sign(x) -> x / sqrt(x^2 + eps^2) everywhere.
+
+#ifndef AGV_MJ_WHEEL_LAW_H_
+#define AGV_MJ_WHEEL_LAW_H_
+
+#include <math.h>
+
+enum { AGV_LAW_COMPACT = 0, AGV_LAW_SMOOTH = 1 };
+
+// Regularised sign(x).
+static inline double agv_sat(double x, double eps, int law) {
+  if (law == AGV_LAW_SMOOTH) return x / sqrt(x * x + eps * eps);
+  double z = x / eps;
+  if (fabs(z) >= 1.0) return z > 0 ? 1.0 : -1.0;
+  return 0.5 * z * (3.0 - z * z);
+}
+
+// Regularised |x|.
+static inline double agv_soft_abs(double x, double eps, int law) {
+  if (law == AGV_LAW_SMOOTH) return sqrt(x * x + eps * eps);
+  double ax = fabs(x);
+  return ax >= eps ? ax : (x * x + eps * eps) / (2.0 * eps);
+}
+
+// Slip angle atan(v_lat / |v_long|), |.| regularised.
+static inline double agv_slip_angle(double v_long, double v_lat, double eps, int law) {
+  return atan(v_lat / agv_soft_abs(v_long, eps, law));
+}
+
+// Lateral force: tyre -C alpha plus Coulomb side friction -k_cn F_z sat(v_lat).
+static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double eps, int law) {
+  return -cornering * alpha + -k_cn * fz * agv_sat(v_lat, eps, law);
+}
+
+// Rolling resistance -k1 (1 + k2 |v|) F_z sat(v_long).
+static inline double agv_rolling_force(double v_long, double speed, double fz, double k1, double k2, double eps, int law) {
+  return -(k1 * (1.0 + k2 * fabs(speed))) * fz * agv_sat(v_long, eps, law);
+}
+
+#endif  // AGV_MJ_WHEEL_LAW_H_
