@@ -1,7 +1,8 @@
 # Builds the native wheel-law plugin (agv_mj/native/wheel_law.c) against the
-# headers and libmujoco.so.<version> shipped in the installed mujoco wheel.
+# headers and libmujoco.so.<version> shipped in the installed mujoco wheel,
+# and the compiled analytic engine (agv_mj/native/analytic.c).
 cmake_minimum_required(VERSION 3.18)
-project(agv_mj_wheel_law LANGUAGES C)
+project(agv_mj_native LANGUAGES C)
 
 find_package(Python COMPONENTS Interpreter REQUIRED)
 execute_process(
@@ -30,4 +31,10 @@ set_target_properties(agv_mj_wheel_law PROPERTIES
   BUILD_RPATH "${MUJOCO_DIR}"
   INSTALL_RPATH "$ORIGIN/../../mujoco")
 
-install(TARGETS agv_mj_wheel_law LIBRARY DESTINATION agv_mj/_native)
+# The compiled analytic engine (agv_mj/native/analytic.c): plain C and libm,
+# loaded with ctypes by agv_mj/analytic/compiled.py.
+add_library(agv_mj_analytic SHARED agv_mj/native/analytic.c)
+target_link_libraries(agv_mj_analytic PRIVATE m)
+target_compile_options(agv_mj_analytic PRIVATE -O2 -Wall -Wextra -ffp-contract=off)
+
+install(TARGETS agv_mj_wheel_law agv_mj_analytic LIBRARY DESTINATION agv_mj/_native)

@@ -25,17 +25,20 @@ class InputArrays:
         self.has_voltage = any(s.voltage_V for s in schedules)
         self._last_t, self._last = None, None
 
-    def _eval(self, group: str, t: float) -> np.ndarray:
-        out = np.zeros((len(self.schedules), self.model.n))
+    def _eval(self, group: str, t: float, fill: float = 0.0) -> np.ndarray:
+        out = np.full((len(self.schedules), self.model.n), fill)
         for b, sch in enumerate(self.schedules):
             for name, sig in getattr(sch, group).items():
                 out[b, self.model.names.index(name)] = float(sig(t))
         return out
 
     def at(self, t: float):
-        """``(steer, current, voltage or None)`` at time ``t`` (the last time is cached: RK4 asks twice)."""
+        """``(steer, current, voltage or None)`` at time ``t`` (the last time is cached: RK4 asks twice).
+
+        ``voltage`` is NaN for the units whose motor is driven by its current.
+        """
         if self._last_t != t:
-            volt = self._eval("voltage_V", t) if self.has_voltage else None
+            volt = self._eval("voltage_V", t, np.nan) if self.has_voltage else None
             self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt)
             self._last_t = t
         return self._last
@@ -129,9 +132,11 @@ def integrate(model, inputs: InputArrays, duration_s: float, *, options: Analyti
                 q = rk4_step(model, q, t, t_next - t, inputs, t_next)
         else:
             stops = [*inside.tolist(), t_end]
+            matched = None
             while t < t_end - 1e-14:
-                if t in steer_jumps and t > 0:
+                if t in steer_jumps and t > 0 and t != matched:  # once, even when the step there is rejected
                     q = model.steering_jump(q, inputs.at(just_before(t))[0], inputs.at(t)[0])
+                    matched = t
                 stop = next(x for x in stops if x > t + 1e-14)
                 hh = min(h, stop - t)
                 q_new, err = _dp_step(f, t, q, hh)

@@ -101,8 +101,8 @@ class Model:
         F_n = wheel_law.lateral_force(alpha, a.C_alpha) + wheel_law.coulomb_side_force(w["v_lat"], F_z, a.k_cn, eps, law)
         F_roll = wheel_law.rolling_force(w["v_long"], w["speed"], F_z, a.k1, a.k2, eps, law)
         omega = w["v_long"] / a.R
-        if voltage is not None:
-            current = np.where(a.k_e > 0, wheel_law.voltage_to_current(voltage, omega, a.N, a.k_e, a.R_a), current)
+        if voltage is not None:  # NaN where the motor is driven by its current
+            current = np.where(np.isnan(voltage), current, wheel_law.voltage_to_current(voltage, omega, a.N, a.k_e, a.R_a))
         F_drive = np.where(
             a.is_driven,
             wheel_law.motor_force(current, omega, a.R, a.K_T, a.N, a.D, a.T_f, self.opt.omega_eps_radps, law),

@@ -2,20 +2,41 @@
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor, as_completed
+
 import numpy as np
 
 from agv_mj.formats.options import AnalyticOptions, ModelOptions
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import UNIT_COLUMNS, Trace
 from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.analytic import compiled
 from agv_mj.analytic.integrate import InputArrays, integrate, resolved
 from agv_mj.analytic.model import IP, IPHI, IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.vehicle.load import run_inputs
 
 
+def _trace(model: Model, t, Q, per: dict, meta) -> Trace:
+    body = {"X_m": Q[:, IX], "Y_m": Q[:, IY], "yaw_rad": Q[:, ITH], "roll_rad": Q[:, IPHI], "u_mps": Q[:, IU], "v_mps": Q[:, IV], "p_radps": Q[:, IP], "r_radps": Q[:, IR]}
+    return Trace.from_arrays(t, body, per, model.names, "analytic", meta)
+
+
+# The compiled engine's per-unit outputs, in its order (analytic.h, AGV_NOUT).
+COMPILED_OUTPUTS = ("slip_rad", "F_lat_N", "F_long_N", "F_z_N", "omega_radps", "steer_rad", "current_A")
+
+
+def compiled_run(model: Model, schedule: Schedule, duration_s: float, options: AnalyticOptions, output_dt_s: float, progress=None) -> Trace:
+    """One run on the compiled engine (:mod:`agv_mj.analytic.compiled`)."""
+    cm, cs = compiled.CompiledModel(model), compiled.CompiledSchedule(model, schedule)
+    t, Q = compiled.integrate(cm, cs, duration_s, options, output_dt_s, progress=progress)
+    out = compiled.trace_outputs(cm, cs, t, Q)
+    per = {c: out[:, k, :] for k, c in enumerate(COMPILED_OUTPUTS)}
+    return _trace(model, t, Q, per, {"dt_s": options.dt_s, "method": options.method, "engine": "compiled"})
+
+
 def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.ndarray, meta: dict | None = None) -> Trace:
     """Evaluate the wheel quantities of the model at the sampled states ``Q`` (``(k, nstate)``)."""
-    body = {"X_m": Q[:, IX], "Y_m": Q[:, IY], "yaw_rad": Q[:, ITH], "roll_rad": Q[:, IPHI], "u_mps": Q[:, IU], "v_mps": Q[:, IV], "p_radps": Q[:, IP], "r_radps": Q[:, IR]}
     per = {c: np.zeros((len(t), model.n)) for c in UNIT_COLUMNS}
     for j, tj in enumerate(t):
         steer, current, volt = inputs.at(float(tj))
@@ -27,7 +48,7 @@ def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.nd
         per["omega_radps"][j] = fo["omega"][0]
         per["steer_rad"][j] = w["psi"][0]
         per["current_A"][j] = fo["current"][0]
-    return Trace.from_arrays(t, body, per, model.names, "analytic", meta)
+    return _trace(model, t, Q, per, meta)
 
 
 def simulate(
@@ -48,13 +69,22 @@ def simulate(
     schedule, duration_s = run_inputs(spec, schedule, duration_s)
     model = Model(spec, options=model_options)
     options = resolved(model, options)
-    inputs = InputArrays(model, [schedule])
+    inputs = InputArrays(model, [schedule])  # checks the inputs' names against the model
+    if options.engine == "compiled":
+        return compiled_run(model, schedule, duration_s, options, output_dt_s, progress)
     t, Q = integrate(model, inputs, duration_s, options=options, output_dt_s=output_dt_s, progress=progress)
-    return trace_from_states(model, inputs, t, Q[:, 0, :], {"dt_s": options.dt_s, "method": options.method})
+    return trace_from_states(model, inputs, t, Q[:, 0, :], {"dt_s": options.dt_s, "method": options.method, "engine": "numpy"})
 
 
-def simulate_batch(specs, schedules, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), model_options: ModelOptions = ModelOptions(), output_dt_s: float = 0.01, progress=None) -> list[Trace]:
-    """Variants sharing one vehicle run as one batch; others one after another."""
+def simulate_batch(
+    specs, schedules, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), model_options: ModelOptions = ModelOptions(), output_dt_s: float = 0.01, progress=None, workers: int | None = None
+) -> list[Trace]:
+    """One trace per ``(spec, schedule)``.
+
+    Compiled: each run is one call into C, on ``workers`` threads (default:
+    the machine's cores; ctypes releases the GIL). numpy: variants sharing one
+    vehicle run as one vectorised batch, others one after another.
+    """
     traces: list[Trace | None] = [None] * len(specs)
     groups: dict[int, list[int]] = {}
     reps: list[VehicleSpec] = []
@@ -66,9 +96,23 @@ def simulate_batch(specs, schedules, duration_s: float, *, options: AnalyticOpti
         else:
             reps.append(s)
             groups[len(reps) - 1] = [k]
+    models = {g: Model(reps[g], options=model_options) for g in groups}
+    if options.engine == "compiled":
+        jobs = [(models[g], resolved(models[g], options), k) for g, idx in groups.items() for k in idx]
+        for m, _, k in jobs:
+            InputArrays(m, [schedules[k]])  # name checks before any thread starts
+        done = 0
+        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+            futures = {pool.submit(compiled_run, m, schedules[k], duration_s, o, output_dt_s): k for m, o, k in jobs}
+            for fut in as_completed(futures):
+                traces[futures[fut]] = fut.result()
+                done += 1
+                if progress is not None:
+                    progress(done / len(specs))
+        return traces
     done = 0
     for g, idx in groups.items():
-        model = Model(reps[g], options=model_options)
+        model = models[g]
         inputs = InputArrays(model, [schedules[k] for k in idx])
         t, Q = integrate(model, inputs, duration_s, options=options, output_dt_s=output_dt_s)
         for b, k in enumerate(idx):

@@ -18,6 +18,51 @@ from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import load_spec
 
 
+def apply_inputs(sim: Simulator, d, schedule: Schedule, t: float) -> None:
+    """Hold the inputs of ``schedule`` at time ``t`` (controls, ideal steering angles)."""
+    ctrl, ideal = sim.controls(schedule, np.array([t]))
+    d.ctrl[:] = ctrl[0]
+    sim.set_ideal(sim.model, ideal[0])
+
+
+def simulators(spec, base: str = "planar") -> tuple[Simulator, Simulator, float]:
+    """``(bare, plugin, dt)``: the model without and with the native law at the longest stable of 0.5, 0.25, 0.125 ms."""
+    for dt in (5e-4, 2.5e-4, 1.25e-4):
+        try:
+            opts = MujocoOptions(base=base, timestep_s=dt, load="contact" if base == "free" else "prescribed")
+            return Simulator(spec, options=replace(opts, force_law="python")), Simulator(spec, options=opts), dt
+        except EngineError:
+            continue
+    raise EngineError(f"{spec.source}: no MuJoCo step down to 0.125 ms is stable")
+
+
+def step_costs(spec, bare_sim: Simulator, plug_sim: Simulator, steps: int, rounds: int = 5, extra=None) -> dict:
+    """Median seconds per step of the bare model, the Python law and the plugin, interleaved in rounds.
+
+    ``extra``: more ``name -> callable() -> seconds per step`` measured in the same rounds.
+    """
+
+    def run(sim, law: bool) -> float:
+        d = sim.initial_data()
+        apply_inputs(sim, d, spec.inputs or Schedule(), 1.0)
+        ctx = sim.stepping() if law else contextlib.nullcontext()
+        with ctx:
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                mujoco.mj_step(sim.model, d)
+            return (time.perf_counter() - t0) / steps
+
+    run(bare_sim, False)  # warm-up
+    # A step is a few microseconds on a shared machine: interleave the
+    # variants in rounds and take each one's median.
+    fns = {"bare": lambda: run(bare_sim, False), "plugin": lambda: run(plug_sim, True), "python": lambda: run(bare_sim, True), **(extra or {})}
+    times = {k: [] for k in fns}
+    for _ in range(rounds):
+        for k, f in fns.items():
+            times[k].append(f())
+    return {k: float(np.median(v)) for k, v in times.items()}
+
+
 def mujoco_models(*, steps: int = 10000) -> dict:
     """Per-step cost of each shipped thesis model: bare, Python wheel law, native plugin."""
     models = sorted(MODELS.glob("*.toml"))
@@ -25,34 +70,9 @@ def mujoco_models(*, steps: int = 10000) -> dict:
     print(f"MuJoCo {mujoco.__version__}, {steps} steps per measurement, one run")
     for path, base in [(p, b) for b in ("planar", "free") for p in models]:
         spec = load_spec(path)
-        for dt in (5e-4, 2.5e-4, 1.25e-4):  # the longest stable step (see check_step)
-            try:
-                opts = MujocoOptions(base=base, timestep_s=dt, load="contact" if base == "free" else "prescribed")
-                bare_sim = Simulator(spec, options=replace(opts, force_law="python"))
-                plug_sim = Simulator(spec, options=opts)
-                break
-            except EngineError:
-                continue
-
-        def run(sim, law: bool) -> float:
-            d = sim.initial_data()
-            sim.set_inputs(d, spec.inputs or Schedule(), 0.0)
-            ctx = sim.stepping() if law else contextlib.nullcontext()
-            with ctx:
-                t0 = time.perf_counter()
-                for _ in range(steps):
-                    mujoco.mj_step(sim.model, d)
-                return (time.perf_counter() - t0) / steps
-
-        run(bare_sim, False)  # warm-up
-        # A step is a few microseconds on a shared machine: interleave the
-        # variants in rounds and take each one's median.
-        rounds = {"bare": [], "python": [], "plugin": []}
-        for _ in range(5):
-            rounds["bare"].append(run(bare_sim, False))
-            rounds["plugin"].append(run(plug_sim, True))
-            rounds["python"].append(run(bare_sim, True))
-        bare, py, pl = (float(np.median(rounds[k])) for k in ("bare", "python", "plugin"))
+        bare_sim, plug_sim, dt = simulators(spec, base)
+        c = step_costs(spec, bare_sim, plug_sim, steps)
+        bare, py, pl = c["bare"], c["python"], c["plugin"]
         out[(spec.name, base)] = (bare, py, pl)
         print(
             f"  {spec.name:20s} {base:6s} dt {dt:.2g}  bare {bare * 1e6:6.1f} us/step  python law {py * 1e6:6.1f} ({py / bare:5.2f}x)  "
@@ -71,7 +91,7 @@ def rollout_threads(*, file: str | None = None, nbatch: int = 64, nstep: int = 2
     sk = mujoco.mjtState.mjSTATE_FULLPHYSICS
     x0 = np.zeros(mujoco.mj_stateSize(m, sk))
     mujoco.mj_getState(m, d, x0, sk)
-    sim.set_inputs(d, spec.inputs, 1.0)
+    apply_inputs(sim, d, spec.inputs, 1.0)
     ctrl = np.tile(d.ctrl, (nbatch, nstep, 1))
     x0 = np.tile(x0, (nbatch, 1))
     times = {1: [], 2: []}

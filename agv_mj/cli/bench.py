@@ -4,11 +4,9 @@ from __future__ import annotations
 
 
 def register(sub) -> None:
-    from agv_mj.bench import MODELS
-
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
     b.add_argument("engine", choices=["analytic", "mujoco"], help="which engine to measure")
-    b.add_argument("--file", default=str(MODELS / "concic3.toml"), help="vehicle file of the analytic benchmark (default: CONCIC-3)")
+    b.add_argument("--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)")
     b.add_argument("--batch", type=int, default=1024, help="batch size of the analytic benchmark (default: 1024)")
     b.add_argument("--steps", type=int, default=200, help="steps per measurement (default: 200; MuJoCo: 50 times as many)")
     b.add_argument("--comparer", action="store_true", help="(mujoco) also time the comparer on the thesis cases, Python callback vs plugin")
@@ -22,9 +20,9 @@ def run(args) -> int:
     if bad:
         raise SpecError(bad)
     if args.engine == "analytic":
-        from agv_mj.bench.analytic import analytic
+        from agv_mj.bench.analytic import DEFAULT_FILES, analytic
 
-        analytic(args.file, batch=args.batch, steps=args.steps)
+        analytic(tuple(args.file or DEFAULT_FILES), batch=args.batch, steps=args.steps)
     else:
         from agv_mj.bench import mujoco as bm
 

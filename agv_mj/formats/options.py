@@ -44,6 +44,9 @@ class ModelOptions:
 class AnalyticOptions:
     """Options of the analytic engine (``[analytic]`` in a case file)."""
 
+    engine: Literal["compiled", "numpy"] = decl(
+        "compiled", cli="--analytic-engine", doc="compiled: the C implementation, the whole run in compiled code; numpy: the readable reference (the same model, ~300 times slower)."
+    )
     method: Literal["rk4", "rk45"] = decl("rk4", cli="--method", doc="Integrator: classical RK4 at a fixed step, or adaptive Dormand-Prince 5(4).")
     dt_s: float | None = decl(
         None, gt=0, cli="--dt", doc="RK4 step (first trial step for rk45); default: the longest of 0.5 ms, 0.25 ms, ... within the step's stability limit."

@@ -1,5 +1,5 @@
 // The thesis's wheel-ground force law, shared by the MuJoCo plugin (wheel_law.c)
-// and the compiled analytic engine. The numpy reference is
+// and the compiled analytic engine (analytic.c). The numpy reference is
 // agv_mj/vehicle/wheel_law.py; every function here is written with the same
 // operations in the same order, so the twins agree bit for bit.
 //
@@ -43,6 +43,23 @@ static inline double agv_lateral_force(double alpha, double cornering, double v_
 // Rolling resistance -k1 (1 + k2 |v|) F_z sat(v_long).
 static inline double agv_rolling_force(double v_long, double speed, double fz, double k1, double k2, double eps, int law) {
   return -(k1 * (1.0 + k2 * fabs(speed))) * fz * agv_sat(v_long, eps, law);
+}
+
+// Drive force at the contact of a current-driven DC motor (thesis eq. 4.13):
+// (N / R) (K_T I - D N omega - T_f sat(N omega)); the rotor inertia is an added mass.
+static inline double agv_motor_force(double current, double omega, double radius, double K_T, double N, double D, double T_f, double eps_omega, int law) {
+  return (N / radius) * (K_T * current - D * N * omega - T_f * agv_sat(N * omega, eps_omega, law));
+}
+
+// Armature current of a voltage-driven motor, inductance neglected.
+static inline double agv_voltage_to_current(double voltage, double omega, double N, double k_e, double resistance) {
+  return (voltage - k_e * N * omega) / resistance;
+}
+
+// Steering servo: kp (target - angle) - kv rate, clipped to +-limit.
+static inline double agv_servo_torque(double target, double angle, double rate, double kp, double kv, double limit) {
+  double tau = kp * (target - angle) - kv * rate;
+  return tau > limit ? limit : (tau < -limit ? -limit : tau);
 }
 
 #endif  // AGV_MJ_WHEEL_LAW_H_

@@ -1,0 +1,287 @@
+"""The compiled analytic engine: ``agv_mj/native/analytic.c`` through ctypes.
+
+The C library holds the same model as :mod:`agv_mj.analytic.model` (the
+readable numpy reference) and runs the whole integration loop, RK4 or
+Dormand-Prince, without Python per step. It is filled from the reference's
+own :class:`~agv_mj.vehicle.arrays.VehicleArrays`, so both engines share every
+constant; ``tests/test_compiled.py`` checks the twins at 1e-12 relative.
+ctypes releases the GIL during a call: a batch runs its vehicles on threads.
+
+The library is built with the package (``CMakeLists.txt``) and installed as
+``agv_mj/_native/libagv_mj_analytic.so``; ``$AGV_MJ_ANALYTIC`` points
+elsewhere.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from agv_mj.errors import EngineError
+from agv_mj.formats import signals as S
+from agv_mj.formats.options import AnalyticOptions
+from agv_mj.formats.signals import Schedule
+
+LIBRARY = "libagv_mj_analytic.so"
+ENV_VAR = "AGV_MJ_ANALYTIC"
+MAX_UNITS = 64  # AGV_MAX_UNITS in analytic.h
+NOUT = 7  # AGV_NOUT: slip, F_lat, F_long, F_z, omega, steer, current
+OK, NONFINITE, SINGULAR, BAD_MODEL = 0, 1, 2, 3
+_SIGNAL_KIND = {S.Constant: 1, S.Step: 2, S.Ramp: 3, S.Table: 4, S.Sine: 5}
+
+_D = C.POINTER(C.c_double)
+_I = C.POINTER(C.c_int)
+
+
+class _Model(C.Structure):
+    _fields_ = [
+        *[(f, C.c_int) for f in ("n", "nsw", "k", "nfree", "dynamic", "law")],
+        *[(f, C.c_double) for f in ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "load_mh", "load_sprung")],
+        *[(f, _I) for f in ("free_idx", "sw_idx", "is_driven", "is_ideal")],
+        *[(f, _D) for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")],
+        *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
+    ]
+
+
+class _Signal(C.Structure):
+    _fields_ = [("kind", C.c_int), ("ntab", C.c_int), ("p", C.c_double * 5), ("tt", _D), ("tv", _D)]
+
+
+class _Schedule(C.Structure):
+    _fields_ = [
+        ("steer", C.POINTER(_Signal)),
+        ("current", C.POINTER(_Signal)),
+        ("voltage", C.POINTER(_Signal)),
+        ("use_voltage", _I),
+        ("jumps", _D),
+        ("njumps", C.c_int),
+        ("steer_jumps", _D),
+        ("nsteer_jumps", C.c_int),
+    ]
+
+
+class _Options(C.Structure):
+    _fields_ = [("method", C.c_int), ("dt", C.c_double), ("rtol", C.c_double), ("atol", C.c_double), ("output_dt", C.c_double)]
+
+
+_lib = None
+
+
+def library_path() -> Path | None:
+    env = os.environ.get(ENV_VAR)
+    if env:
+        return Path(env)
+    for base in (Path(__file__).resolve().parent.parent, *(Path(p) / "agv_mj" for p in sys.path)):
+        p = base / "_native" / LIBRARY
+        if p.exists():
+            return p
+    return None
+
+
+def available() -> bool:
+    """Whether the compiled library is built (else the numpy engine runs)."""
+    try:
+        lib()
+        return True
+    except EngineError:
+        return False
+
+
+def lib():
+    """The loaded library (once per process)."""
+    global _lib
+    if _lib is None:
+        path = library_path()
+        if path is None or not path.exists():
+            raise EngineError(f"the compiled analytic engine {LIBRARY} is not built: reinstall agv-mj (pip install -e .) so its build backend compiles it, or use --analytic-engine numpy")
+        L = C.CDLL(str(path))
+        M, Sch, O = C.POINTER(_Model), C.POINTER(_Schedule), C.POINTER(_Options)
+        L.agv_rhs.argtypes = [M, _D, _D, _D, _D, _I, _D]
+        L.agv_outputs.argtypes = [M, _D, _D, _D, _D, _I, _D, _D]
+        L.agv_steering_jump.argtypes = [M, _D, _D, _D]
+        L.agv_integrate.argtypes = [M, Sch, O, C.c_int, C.c_int, _D, _D, _D, _D]
+        L.agv_trace.argtypes = [M, Sch, _D, _D, C.c_int, _D]
+        L.agv_inputs.argtypes = [M, Sch, C.c_double, _D, _D, _D]
+        L.agv_signal_value.argtypes = [C.POINTER(_Signal), C.c_double]
+        L.agv_signal_value.restype = C.c_double
+        for f in (L.agv_rhs, L.agv_outputs, L.agv_steering_jump, L.agv_integrate, L.agv_trace):
+            f.restype = C.c_int
+        _lib = L
+    return _lib
+
+
+def _d(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _ptr(a: np.ndarray, kind=_D):
+    return a.ctypes.data_as(kind)
+
+
+class CompiledModel:
+    """The C structure of a :class:`~agv_mj.analytic.model.Model` (its arrays kept alive here)."""
+
+    def __init__(self, model):
+        a = model.arr
+        if a.n > MAX_UNITS:
+            raise EngineError(f"the compiled analytic engine takes at most {MAX_UNITS} wheel units; this vehicle has {a.n} (use --analytic-engine numpy)")
+        self.model = model
+        b = model.spec.body
+        keep = {}
+
+        def d(name, x):
+            keep[name] = _d(x)
+            return _ptr(keep[name])
+
+        def i(name, x):
+            keep[name] = np.ascontiguousarray(x, dtype=np.intc)
+            return _ptr(keep[name], _I)
+
+        P = model.P_transfer if model.dynamic else np.zeros((a.n, 2))
+        self.struct = _Model(
+            n=a.n, nsw=a.nsw, k=a.k, nfree=len(a.free), dynamic=int(model.dynamic), law=0 if model.opt.regularisation == "compact" else 1,
+            v_eps=model.opt.v_eps_mps, omega_eps=model.opt.omega_eps_radps,
+            m_R=a.m_R, Sx=float(a.S_R[0]), Sy=float(a.S_R[1]), ms=a.ms, hs=a.hs, Cphi=a.Cphi, Lp=a.Lp,
+            load_mh=b.mass_kg * b.cg_height_m, load_sprung=b.sprung_mass_kg * 9.80665 * b.sprung_cg_above_roll_axis_m,
+            free_idx=i("free", a.free), sw_idx=i("sw", a.sw_idx), is_driven=i("drv", a.is_driven), is_ideal=i("ideal", a.is_ideal),
+            **{f: d(f, getattr(a, f)) for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")},
+            **{f: d(f, getattr(a, f)) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0")},
+            P=d("P", P), M0=d("M0", a.M0),
+        )
+        self._keep = keep
+        self.nstate = model.nstate
+
+    def ref(self):
+        return C.byref(self.struct)
+
+
+def _signal(sig, keep: list) -> _Signal:
+    if sig is None:
+        return _Signal(kind=0)
+    kind = _SIGNAL_KIND[type(sig)]
+    out = _Signal(kind=kind)
+    if isinstance(sig, S.Constant):
+        out.p[0] = sig.value
+    elif isinstance(sig, S.Step):
+        out.p[0], out.p[1], out.p[2] = sig.time_s, sig.before, sig.after
+    elif isinstance(sig, S.Ramp):
+        out.p[0], out.p[1], out.p[2], out.p[3] = sig.start_s, sig.end_s, sig.from_, sig.to
+    elif isinstance(sig, S.Sine):
+        out.p[0], out.p[1], out.p[2], out.p[3], out.p[4] = sig.amplitude, sig.frequency_hz, sig.phase_rad, sig.offset, sig.start_s
+    else:
+        tt, tv = _d(sig.time_s), _d(sig.value)
+        keep += [tt, tv]
+        out.ntab, out.tt, out.tv = len(tt), _ptr(tt), _ptr(tv)
+    return out
+
+
+class CompiledSchedule:
+    """The C structure of one run's :class:`~agv_mj.formats.signals.Schedule` for a model."""
+
+    def __init__(self, model, schedule: Schedule):
+        names, n = model.names, model.n
+        self._keep: list = []
+        arrays = {}
+        for group in ("steer_rad", "current_A", "voltage_V"):
+            sigs = getattr(schedule, group)
+            arr = (_Signal * n)(*[_signal(sigs.get(nm), self._keep) for nm in names])
+            arrays[group] = arr
+        self._arrays = arrays
+        self.use_voltage = np.array([nm in schedule.voltage_V for nm in names], dtype=np.intc)
+        self.jumps = _d(schedule.jumps())
+        self.steer_jumps = _d(schedule.jumps(("steer_rad",)))
+        self.struct = _Schedule(
+            steer=arrays["steer_rad"], current=arrays["current_A"], voltage=arrays["voltage_V"], use_voltage=_ptr(self.use_voltage, _I),
+            jumps=_ptr(self.jumps), njumps=len(self.jumps), steer_jumps=_ptr(self.steer_jumps), nsteer_jumps=len(self.steer_jumps),
+        )
+
+    def ref(self):
+        return C.byref(self.struct)
+
+
+def _check(rc: int, what: str, t: float | None = None) -> None:
+    if rc == OK:
+        return
+    if rc == NONFINITE:
+        raise EngineError(f"the state became non-finite at t = {t:.4g} s")
+    if rc == SINGULAR:
+        raise EngineError(f"{what}: the mass matrix is singular")
+    raise EngineError(f"{what}: the compiled engine refused the model (code {rc})")
+
+
+def integrate(cm: CompiledModel, cs: CompiledSchedule, duration_s: float, options: AnalyticOptions, output_dt_s: float, q0=None, progress=None, chunk: int = 100):
+    """One vehicle from ``q0`` (default: at rest): ``(t, Q)`` with ``Q`` of shape ``(k, nstate)``."""
+    L = lib()
+    n_out = int(round(duration_s / output_dt_s))
+    t_out = np.arange(n_out + 1) * output_dt_s
+    Q = np.empty((n_out + 1, cm.nstate))
+    q = _d(cm.model.initial_state() if q0 is None else np.array(q0, dtype=float).reshape(cm.nstate)).copy()
+    Q[0] = q
+    opts = _Options(method=0 if options.method == "rk4" else 1, dt=options.dt_s, rtol=options.rtol, atol=options.atol, output_dt=output_dt_s)
+    clock = np.array([0.0, options.dt_s])
+    fail = np.zeros(1)
+    j = 0
+    while j < n_out:
+        j1 = min(n_out, j + chunk) if progress is not None else n_out
+        out = Q[j + 1 : j1 + 1]
+        rc = L.agv_integrate(cm.ref(), cs.ref(), C.byref(opts), j, j1, _ptr(clock), _ptr(q), _ptr(out), _ptr(fail))
+        _check(rc, "integrate", float(fail[0]))
+        j = j1
+        if progress is not None:
+            progress(j / n_out)
+    return t_out, Q
+
+
+def trace_outputs(cm: CompiledModel, cs: CompiledSchedule, t: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Per-unit outputs at the sampled states: ``(k, NOUT, n)``."""
+    t, Q = _d(t), _d(Q)
+    out = np.empty((len(t), NOUT, cm.model.n))
+    _check(lib().agv_trace(cm.ref(), cs.ref(), _ptr(t), _ptr(Q), len(t), _ptr(out)), "trace")
+    return out
+
+
+def _inputs(cm, steer, current, voltage):
+    n = cm.model.n
+    steer, current = _d(steer).reshape(n), _d(current).reshape(n)
+    if voltage is None:
+        volt, use = np.zeros(n), np.zeros(n, dtype=np.intc)
+    else:
+        v = _d(voltage).reshape(n)
+        use = np.ascontiguousarray(~np.isnan(v), dtype=np.intc)
+        volt = np.where(np.isnan(v), 0.0, v)
+    return steer, current, volt, use
+
+
+def rhs(cm: CompiledModel, q, steer, current, voltage=None) -> np.ndarray:
+    """``dq/dt`` of one state (the reference's conventions: voltage NaN where current drives)."""
+    q = _d(q).reshape(cm.nstate)
+    st, cu, vo, use = _inputs(cm, steer, current, voltage)
+    dq = np.empty(cm.nstate)
+    _check(lib().agv_rhs(cm.ref(), _ptr(q), _ptr(st), _ptr(cu), _ptr(vo), _ptr(use, _I), _ptr(dq)), "rhs")
+    return dq
+
+
+def outputs(cm: CompiledModel, q, steer, current, voltage=None) -> tuple[np.ndarray, np.ndarray]:
+    """``(a, out)``: generalised accelerations ``(k,)`` and per-unit outputs ``(NOUT, n)`` of one state."""
+    q = _d(q).reshape(cm.nstate)
+    st, cu, vo, use = _inputs(cm, steer, current, voltage)
+    acc, out = np.empty(cm.model.arr.k), np.empty((NOUT, cm.model.n))
+    _check(lib().agv_outputs(cm.ref(), _ptr(q), _ptr(st), _ptr(cu), _ptr(vo), _ptr(use, _I), _ptr(acc), _ptr(out)), "outputs")
+    return acc, out
+
+
+def steering_jump(cm: CompiledModel, q, steer_before, steer_after) -> np.ndarray:
+    q = _d(q).reshape(cm.nstate).copy()
+    sb, sa = _d(steer_before).reshape(cm.model.n), _d(steer_after).reshape(cm.model.n)
+    _check(lib().agv_steering_jump(cm.ref(), _ptr(q), _ptr(sb), _ptr(sa)), "steering jump")
+    return q
+
+
+def signal_value(sig, t: float) -> float:
+    keep: list = []
+    s = _signal(sig, keep)
+    return lib().agv_signal_value(C.byref(s), float(t))

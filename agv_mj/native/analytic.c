@@ -1,0 +1,573 @@
+// The compiled analytic engine (analytic.h): the right-hand side of the
+// thesis's vehicle model and its RK4 / Dormand-Prince integrators, one
+// vehicle per call; batches run as calls on several threads.
+//
+// The wheel law is wheel_law.h, the same source the MuJoCo plugin compiles.
+// Each function follows its numpy twin (agv_mj/analytic/model.py and
+// integrate.py) step for step; the twins agree to rounding (1e-12 relative,
+// tests/test_compiled.py), not bit for bit: sums run in another order.
+
+#include "analytic.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "wheel_law.h"
+
+#define GRAVITY 9.80665
+#define IX 0
+#define IY 1
+#define ITH 2
+#define IPHI 3
+#define IU 4
+#define IV 5
+#define IP 6
+#define IR 7
+
+// ------------------------------------------------------------------ inputs
+
+double agv_signal_value(const agv_signal* g, double t) {
+  const double* p = g->p;
+  switch (g->kind) {
+    case AGV_SIG_CONSTANT:
+      return p[0];
+    case AGV_SIG_STEP:
+      return t < p[0] ? p[1] : p[2];
+    case AGV_SIG_RAMP: {
+      double s = (t - p[0]) / (p[1] - p[0]);
+      s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+      return p[2] + s * (p[3] - p[2]);
+    }
+    case AGV_SIG_TABLE: {  // numpy.interp
+      const double *x = g->tt, *y = g->tv;
+      int n = g->ntab;
+      if (n <= 0) return 0.0;
+      if (!(t >= x[0])) return t < x[0] ? y[0] : t;  // NaN passes through
+      if (t >= x[n - 1]) return y[n - 1];
+      int lo = 0, hi = n - 1;  // x[lo] <= t < x[hi]
+      while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (x[mid] <= t) lo = mid;
+        else hi = mid;
+      }
+      double slope = (y[hi] - y[lo]) / (x[hi] - x[lo]);
+      return slope * (t - x[lo]) + y[lo];
+    }
+    case AGV_SIG_SINE: {
+      double w = 2.0 * M_PI * p[1];
+      double v = p[3] + p[0] * sin(w * t + p[2]);
+      return t < p[4] ? p[3] : v;
+    }
+    default:
+      return 0.0;
+  }
+}
+
+void agv_inputs(const agv_model* m, const agv_schedule* s, double t, double* steer, double* current, double* voltage) {
+  for (int i = 0; i < m->n; i++) {
+    steer[i] = agv_signal_value(s->steer + i, t);
+    current[i] = agv_signal_value(s->current + i, t);
+    voltage[i] = agv_signal_value(s->voltage + i, t);
+  }
+}
+
+// The last double before t: a step ending at t sees the inputs' left limit.
+static double just_before(double t) { return nextafter(t, -INFINITY); }
+
+// -------------------------------------------------------------- geometry
+
+// Headings and contact points of every unit. A unit whose heading is fixed or
+// commanded is recomputed only when its steering input changes (a run keeps one
+// Geometry: inputs change at their jumps, not every stage); state units always.
+typedef struct {
+  double psi[AGV_MAX_UNITS], c[AGV_MAX_UNITS], s[AGV_MAX_UNITS];
+  double ox[AGV_MAX_UNITS], oy[AGV_MAX_UNITS], px[AGV_MAX_UNITS], py[AGV_MAX_UNITS];
+  double psidot[AGV_MAX_UNITS];
+  double steer[AGV_MAX_UNITS];  // the steering input the headings are for
+  int col[AGV_MAX_UNITS];       // column of the unit's own rate in w, -1: none
+  int valid;
+} Geometry;
+
+static void place(const agv_model* m, Geometry* g, int i, double psi) {
+  const double c = cos(psi), s = sin(psi), d = m->d[i];
+  g->psi[i] = psi;
+  g->c[i] = c;
+  g->s[i] = s;
+  g->ox[i] = d * (m->c1[i] * c - m->c2[i] * s);
+  g->oy[i] = d * (m->c1[i] * s + m->c2[i] * c);
+  g->px[i] = m->ax[i] + g->ox[i];
+  g->py[i] = m->ay[i] + g->oy[i];
+}
+
+static void geometry(const agv_model* m, const double* q, const double* steer, Geometry* g) {
+  const int n = m->n, nsw = m->nsw;
+  if (!g->valid) {
+    for (int i = 0; i < n; i++) g->col[i] = -1;
+    for (int j = 0; j < nsw; j++) g->col[m->sw_idx[j]] = 4 + j;
+  }
+  for (int i = 0; i < n; i++) {
+    if (g->col[i] >= 0) continue;
+    if (g->valid && !(m->is_ideal[i] && steer[i] != g->steer[i])) continue;
+    place(m, g, i, m->is_ideal[i] ? atan(m->cos_lam[i] * tan(steer[i])) : m->psi0[i]);
+    g->psidot[i] = 0.0;
+    g->steer[i] = steer[i];
+  }
+  for (int j = 0; j < nsw; j++) {
+    const int i = m->sw_idx[j];
+    place(m, g, i, q[AGV_NBODY + j]);
+    g->psidot[i] = q[AGV_NBODY + nsw + j];
+  }
+  g->valid = 1;
+}
+
+// Unit i's partial velocities, sparse: entries idx[0..ne) of its wheel centre's
+// velocity (ex, ey) per generalised speed, and g = c ex + s ey along its heading.
+typedef struct {
+  int ne, idx[4];
+  double ex[4], ey[4], g[4];
+} Partials;
+
+static void partials(const Geometry* g, int i, Partials* e) {
+  const double c = g->c[i], s = g->s[i];
+  e->ne = g->col[i] >= 0 ? 4 : 3;
+  e->idx[0] = 0, e->ex[0] = 1.0, e->ey[0] = 0.0;
+  e->idx[1] = 1, e->ex[1] = 0.0, e->ey[1] = 1.0;
+  e->idx[2] = 3, e->ex[2] = -g->py[i], e->ey[2] = g->px[i];
+  if (e->ne == 4) e->idx[3] = g->col[i], e->ex[3] = -g->oy[i], e->ey[3] = g->ox[i];
+  for (int a = 0; a < e->ne; a++) e->g[a] = c * e->ex[a] + s * e->ey[a];
+}
+
+// M += m_w E^T E + k_spin g g^T of one unit.
+static void add_unit_mass(const agv_model* m, int i, const Partials* e, double* M) {
+  const int k = m->k;
+  const double mw = m->m_w[i], ks = m->k_spin[i];
+  for (int a = 0; a < e->ne; a++)
+    for (int b = 0; b < e->ne; b++) M[e->idx[a] * k + e->idx[b]] += mw * (e->ex[a] * e->ex[b] + e->ey[a] * e->ey[b]) + ks * e->g[a] * e->g[b];
+}
+
+// ------------------------------------------------------------ linear solve
+
+// Solve A x = b (A nf x nf row-major, destroyed) by Gaussian elimination with
+// partial pivoting, like LAPACK's getrf/getrs; returns 0 when A is singular.
+static int solve(int nf, double* A, double* b) {
+  for (int c = 0; c < nf; c++) {
+    int piv = c;
+    for (int r = c + 1; r < nf; r++)
+      if (fabs(A[r * nf + c]) > fabs(A[piv * nf + c])) piv = r;
+    if (A[piv * nf + c] == 0.0) return 0;  // (NaN passes: the run reports a non-finite state)
+    if (piv != c) {
+      for (int l = 0; l < nf; l++) {
+        double t = A[c * nf + l];
+        A[c * nf + l] = A[piv * nf + l];
+        A[piv * nf + l] = t;
+      }
+      double t = b[c];
+      b[c] = b[piv];
+      b[piv] = t;
+    }
+    for (int r = c + 1; r < nf; r++) {
+      double f = A[r * nf + c] / A[c * nf + c];
+      for (int l = c; l < nf; l++) A[r * nf + l] -= f * A[c * nf + l];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int c = nf - 1; c >= 0; c--) {
+    double x = b[c];
+    for (int l = c + 1; l < nf; l++) x -= A[c * nf + l] * b[l];
+    b[c] = x / A[c * nf + c];
+  }
+  return 1;
+}
+
+// Solve M a = f over the free columns; a is zero elsewhere. The columns of the
+// unit angles (4..k) couple only with the body's (no two units share a column),
+// so their block is diagonal: eliminate them first (M is positive definite: no
+// pivoting needed there), solve the body's few columns, substitute back.
+static int solve_free(const agv_model* m, const double* M, const double* f, double* a) {
+  const int k = m->k;
+  int body[4], nb = 0;
+  for (int r = 0; r < m->nfree; r++)
+    if (m->free_idx[r] < 4) body[nb++] = m->free_idx[r];
+  double A[16], b[4];
+  for (int r = 0; r < nb; r++) {
+    b[r] = f[body[r]];
+    for (int c = 0; c < nb; c++) A[r * nb + c] = M[body[r] * k + body[c]];
+  }
+  for (int j = 4; j < k; j++) {
+    const double djj = M[j * k + j];
+    if (djj <= 0.0) return 0;
+    for (int r = 0; r < nb; r++) {
+      const double lr = M[body[r] * k + j] / djj;
+      b[r] -= lr * f[j];
+      for (int c = 0; c < nb; c++) A[r * nb + c] -= lr * M[j * k + body[c]];
+    }
+  }
+  if (!solve(nb, A, b)) return 0;
+  for (int l = 0; l < k; l++) a[l] = 0.0;
+  for (int r = 0; r < nb; r++) a[body[r]] = b[r];
+  for (int j = 4; j < k; j++) {
+    double x = f[j];
+    for (int r = 0; r < nb; r++) x -= M[j * k + body[r]] * b[r];
+    a[j] = x / M[j * k + j];
+  }
+  return 1;
+}
+
+// --------------------------------------------------------------- dynamics
+
+// Accelerations a (k) at the geometry g for loads Fz; with out != NULL also the per-unit outputs.
+static int accelerations(const agv_model* m, const Geometry* g, const double* q, const double* steer, const double* current_in, const double* voltage, const int* use_voltage,
+                         const double* Fz, double* a, double* out) {
+  const int n = m->n, k = m->k, law = m->law;
+  const double eps = m->v_eps;
+  const double u = q[IU], v = q[IV], p = q[IP], r = q[IR], phi = q[IPHI];
+  double f[AGV_MAX_K], M[AGV_MAX_K * AGV_MAX_K];
+  double a_l0[AGV_MAX_UNITS], F_h[AGV_MAX_UNITS];
+  Partials e;
+  memcpy(M, m->M0, sizeof(double) * k * k);
+  for (int l = 0; l < k; l++) f[l] = 0.0;
+  for (int i = 0; i < n; i++) {
+    const double c = g->c[i], s = g->s[i], pd = g->psidot[i];
+    // Inertial velocity of the contact point (body axes); the arm turns at r + psi'.
+    const double vx = u - r * g->py[i] - pd * g->oy[i];
+    const double vy = v + r * g->px[i] + pd * g->ox[i];
+    const double v_long = c * vx + s * vy, v_lat = -s * vx + c * vy;
+    const double speed = sqrt(vx * vx + vy * vy);
+    const double alpha = agv_slip_angle(v_long, v_lat, eps, law);
+    const double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], eps, law);
+    const double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
+    const double omega = v_long / m->R[i];
+    double current = current_in[i];
+    if (use_voltage[i]) current = agv_voltage_to_current(voltage[i], omega, m->N[i], m->k_e[i], m->R_a[i]);
+    const double F_drive = m->is_driven[i] ? agv_motor_force(current, omega, m->R[i], m->K_T[i], m->N[i], m->D[i], m->T_f[i], m->omega_eps, law) : 0.0;
+    // Velocity part of the wheel centre's acceleration and of the spin rate's rate.
+    const double spin = 2.0 * r * pd + pd * pd;
+    const double a0x = -r * v - r * r * g->px[i] - spin * g->ox[i];
+    const double a0y = r * u - r * r * g->py[i] - spin * g->oy[i];
+    a_l0[i] = c * a0x + s * a0y + (r + pd) * v_lat;
+    F_h[i] = F_drive + F_roll;
+    const double Fx = c * F_h[i] - s * F_n, Fy = s * F_h[i] + c * F_n;
+    const double mw = m->m_w[i], ks = m->k_spin[i];
+    // Generalised forces of the contact force, the wheel's own inertia, the spin's.
+    partials(g, i, &e);
+    for (int l = 0; l < e.ne; l++) f[e.idx[l]] += e.ex[l] * Fx + e.ey[l] * Fy - mw * (e.ex[l] * a0x + e.ey[l] * a0y) - ks * e.g[l] * a_l0[i];
+    add_unit_mass(m, i, &e, M);
+    if (out) {
+      out[0 * n + i] = alpha;
+      out[1 * n + i] = F_n;
+      out[3 * n + i] = Fz[i];
+      out[4 * n + i] = omega;
+      out[5 * n + i] = g->psi[i];
+      out[6 * n + i] = current;
+    }
+    if (g->col[i] >= 0) {  // steering servo
+      const double target = atan(m->cos_lam[i] * tan(steer[i]));
+      f[g->col[i]] += agv_servo_torque(target, g->psi[i], pd, m->kp[i], m->kv[i], m->tau_max[i]);
+    }
+  }
+  // The rigid part (velocity terms), roll.
+  f[0] += m->m_R * r * v + r * r * m->Sx - m->ms * m->hs * r * p;
+  f[1] += -m->m_R * r * u + r * r * m->Sy;
+  f[2] += m->ms * GRAVITY * m->hs * phi - m->Cphi * phi - m->Lp * p + m->ms * m->hs * r * u;
+  f[3] += -r * (m->Sx * u + m->Sy * v);
+  if (!solve_free(m, M, f, a)) return AGV_SINGULAR;
+  if (out) {
+    // Longitudinal ground force: drive and rolling resistance less what spins the wheel up.
+    for (int i = 0; i < n; i++) {
+      partials(g, i, &e);
+      double al = a_l0[i];
+      for (int l = 0; l < e.ne; l++) al += e.g[l] * a[e.idx[l]];
+      out[2 * n + i] = F_h[i] - m->k_spin[i] * al;
+    }
+  }
+  return AGV_OK;
+}
+
+// Loads with transfer from the body accelerations a (clamped at 0).
+static void transferred_loads(const agv_model* m, const double* q, const double* a, double* Fz) {
+  const double a_x = a[0] - q[IR] * q[IV], a_y = a[1] + q[IR] * q[IU];
+  const double mx = m->load_mh * a_x, my = m->load_mh * a_y + m->load_sprung * sin(q[IPHI]);
+  for (int i = 0; i < m->n; i++) {
+    const double F = m->F_static[i] + mx * m->P[2 * i] + my * m->P[2 * i + 1];
+    Fz[i] = F > 0.0 ? F : 0.0;
+  }
+}
+
+// The model's load rule: static loads, or one fixed-point pass of load transfer.
+static int evaluate(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* a, double* out) {
+  geometry(m, q, steer, g);
+  int rc = accelerations(m, g, q, steer, current, voltage, use_voltage, m->F_static, a, m->dynamic ? NULL : out);
+  if (rc != AGV_OK || !m->dynamic) return rc;
+  double Fz[AGV_MAX_UNITS];
+  transferred_loads(m, q, a, Fz);
+  return accelerations(m, g, q, steer, current, voltage, use_voltage, Fz, a, out);
+}
+
+static int bad_model(const agv_model* m) { return m->n > AGV_MAX_UNITS || m->n < 0 || m->nsw < 0 || m->k != 4 + m->nsw || m->nfree > m->k; }
+
+int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* acc, double* out) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  Geometry g = {.valid = 0};
+  return evaluate(m, &g, q, steer, current, voltage, use_voltage, acc, out);
+}
+
+static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* dq) {
+  double a[AGV_MAX_K];
+  int rc = evaluate(m, g, q, steer, current, voltage, use_voltage, a, NULL);
+  if (rc != AGV_OK) return rc;
+  const int nsw = m->nsw;
+  const double th = q[ITH], u = q[IU], v = q[IV];
+  dq[IX] = u * cos(th) - v * sin(th);
+  dq[IY] = u * sin(th) + v * cos(th);
+  dq[ITH] = q[IR];
+  dq[IPHI] = q[IP];
+  for (int l = 0; l < 4; l++) dq[IU + l] = a[l];
+  for (int j = 0; j < nsw; j++) {
+    dq[AGV_NBODY + j] = q[AGV_NBODY + nsw + j];
+    dq[AGV_NBODY + nsw + j] = a[4 + j];
+  }
+  return AGV_OK;
+}
+
+int agv_rhs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* dq) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  Geometry g = {.valid = 0};
+  return rhs_g(m, &g, q, steer, current, voltage, use_voltage, dq);
+}
+
+// ------------------------------------------------------------ steering jump
+
+int agv_steering_jump(const agv_model* m, double* q, const double* steer_before, const double* steer_after) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  const int n = m->n, k = m->k, nsw = m->nsw;
+  Geometry g0 = {.valid = 0}, g1 = {.valid = 0};
+  int changed = 0;
+  geometry(m, q, steer_before, &g0);
+  geometry(m, q, steer_after, &g1);
+  for (int i = 0; i < n; i++) changed |= g0.psi[i] != g1.psi[i];
+  if (!changed) return AGV_OK;
+  double w[AGV_MAX_K], M[AGV_MAX_K * AGV_MAX_K], rhs[AGV_MAX_K], w1[AGV_MAX_K];
+  Partials e0, e1;
+  for (int l = 0; l < 4; l++) w[l] = q[IU + l];
+  for (int j = 0; j < nsw; j++) w[4 + j] = q[AGV_NBODY + nsw + j];
+  // M w+ = M w- + sum k g+ (g- - g+) . w-, M at the new headings.
+  memcpy(M, m->M0, sizeof(double) * k * k);
+  for (int i = 0; i < n; i++) {
+    partials(&g1, i, &e1);
+    add_unit_mass(m, i, &e1, M);
+  }
+  for (int a = 0; a < k; a++) {
+    rhs[a] = 0.0;
+    for (int b = 0; b < k; b++) rhs[a] += M[a * k + b] * w[b];
+  }
+  for (int i = 0; i < n; i++) {
+    if (g0.psi[i] == g1.psi[i]) continue;
+    partials(&g0, i, &e0);
+    partials(&g1, i, &e1);  // the same entries (idx) as e0
+    double dw = 0.0;
+    for (int l = 0; l < e1.ne; l++) dw += (e0.g[l] - e1.g[l]) * w[e1.idx[l]];
+    for (int l = 0; l < e1.ne; l++) rhs[e1.idx[l]] += m->k_spin[i] * e1.g[l] * dw;
+  }
+  if (!solve_free(m, M, rhs, w1)) return AGV_SINGULAR;
+  // Columns that are not free keep their value.
+  int is_free[AGV_MAX_K] = {0};
+  for (int r = 0; r < m->nfree; r++) is_free[m->free_idx[r]] = 1;
+  for (int l = 0; l < k; l++)
+    if (!is_free[l]) w1[l] = w[l];
+  for (int l = 0; l < 4; l++) q[IU + l] = w1[l];
+  for (int j = 0; j < nsw; j++) q[AGV_NBODY + nsw + j] = w1[4 + j];
+  return AGV_OK;
+}
+
+// ------------------------------------------------------------ integrators
+
+typedef struct {
+  const agv_model* m;
+  const agv_schedule* s;
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS];
+  double t_inputs;
+  int have_inputs;
+  Geometry geo;  // kept across stages and steps
+} Run;
+
+// dq/dt at time t (the inputs of the last time are reused: RK4 asks twice).
+static int f_at(Run* run, double t, const double* q, double* dq) {
+  if (!run->have_inputs || run->t_inputs != t) {
+    agv_inputs(run->m, run->s, t, run->steer, run->current, run->voltage);
+    run->t_inputs = t;
+    run->have_inputs = 1;
+  }
+  return rhs_g(run->m, &run->geo, q, run->steer, run->current, run->voltage, run->s->use_voltage, dq);
+}
+
+static int rk4_step(Run* run, double* q, int ns, double t, double dt, double t_next) {
+  double k1[AGV_NBODY + 2 * AGV_MAX_UNITS], k2[AGV_NBODY + 2 * AGV_MAX_UNITS], k3[AGV_NBODY + 2 * AGV_MAX_UNITS], k4[AGV_NBODY + 2 * AGV_MAX_UNITS];
+  double y[AGV_NBODY + 2 * AGV_MAX_UNITS];
+  int rc;
+  if ((rc = f_at(run, t, q, k1))) return rc;
+  for (int l = 0; l < ns; l++) y[l] = q[l] + dt / 2 * k1[l];
+  if ((rc = f_at(run, t + dt / 2, y, k2))) return rc;
+  for (int l = 0; l < ns; l++) y[l] = q[l] + dt / 2 * k2[l];
+  if ((rc = f_at(run, t + dt / 2, y, k3))) return rc;
+  for (int l = 0; l < ns; l++) y[l] = q[l] + dt * k3[l];
+  if ((rc = f_at(run, just_before(t_next), y, k4))) return rc;
+  for (int l = 0; l < ns; l++) q[l] = q[l] + dt / 6 * (k1[l] + 2 * k2[l] + 2 * k3[l] + k4[l]);
+  return AGV_OK;
+}
+
+static int is_steer_jump(const agv_schedule* s, double t) {
+  if (!(t > 0)) return 0;
+  for (int i = 0; i < s->nsteer_jumps; i++)
+    if (s->steer_jumps[i] == t) return 1;
+  return 0;
+}
+
+static int steering_jump_at(Run* run, double* q, double t) {
+  double sb[AGV_MAX_UNITS], sa[AGV_MAX_UNITS], c[AGV_MAX_UNITS], v[AGV_MAX_UNITS];
+  agv_inputs(run->m, run->s, just_before(t), sb, c, v);
+  agv_inputs(run->m, run->s, t, sa, c, v);
+  return agv_steering_jump(run->m, q, sb, sa);
+}
+
+// Dormand-Prince 5(4).
+static const double DP_C[7] = {0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1, 1};
+static const double DP_A[7][6] = {
+    {0},
+    {1.0 / 5},
+    {3.0 / 40, 9.0 / 40},
+    {44.0 / 45, -56.0 / 15, 32.0 / 9},
+    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
+    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
+    {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84},
+};
+static const double DP_B5[7] = {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84, 0};
+static const double DP_B4[7] = {5179.0 / 57600, 0, 7571.0 / 16695, 393.0 / 640, -92097.0 / 339200, 187.0 / 2100, 1.0 / 40};
+
+static int dp_step(Run* run, const double* q, int ns, double t, double dt, double* q5, double* err) {
+  double ks[7][AGV_NBODY + 2 * AGV_MAX_UNITS], y[AGV_NBODY + 2 * AGV_MAX_UNITS];
+  int rc;
+  for (int i = 0; i < 7; i++) {
+    for (int l = 0; l < ns; l++) {
+      double acc = 0.0;
+      for (int j = 0; j < i; j++) acc += DP_A[i][j] * ks[j][l];
+      y[l] = i ? q[l] + dt * acc : q[l];
+    }
+    double ti = DP_C[i] == 1 ? just_before(t + dt) : t + DP_C[i] * dt;
+    if ((rc = f_at(run, ti, y, ks[i]))) return rc;
+  }
+  for (int l = 0; l < ns; l++) {
+    double s5 = 0.0, s4 = 0.0;
+    for (int i = 0; i < 7; i++) {
+      s5 += DP_B5[i] * ks[i][l];
+      s4 += DP_B4[i] * ks[i][l];
+    }
+    q5[l] = q[l] + dt * s5;
+    err[l] = q5[l] - (q[l] + dt * s4);
+  }
+  return AGV_OK;
+}
+
+static int all_finite(const double* q, int ns) {
+  for (int l = 0; l < ns; l++)
+    if (!isfinite(q[l])) return 0;
+  return 1;
+}
+
+// Insert x into the sorted list v (length *nv) unless present.
+static void insert_sorted(double* v, int* nv, double x) {
+  int i = *nv;
+  for (int j = 0; j < *nv; j++)
+    if (v[j] == x) return;
+  while (i > 0 && v[i - 1] > x) {
+    v[i] = v[i - 1];
+    i--;
+  }
+  v[i] = x;
+  (*nv)++;
+}
+
+#define MAX_MARKS 4096
+
+int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* o, int j0, int j1, double* clock, double* q, double* Q, double* fail_t) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  const int ns = AGV_NBODY + 2 * m->nsw;
+  Run run = {.m = m, .s = s, .have_inputs = 0};
+  run.geo.valid = 0;
+  double h = clock[1];
+  int rc;
+  for (int j = j0 + 1; j <= j1; j++) {
+    const double t0 = (double)(j - 1) * o->output_dt, t_end = (double)j * o->output_dt;
+    if (o->method == AGV_RK4) {
+      // Steps of dt, split where an input jumps inside the interval.
+      int steps = (int)floor(o->output_dt / o->dt + 0.5);
+      if (steps < 1) steps = 1;
+      if (steps > MAX_MARKS / 2) return AGV_BAD_MODEL;
+      double marks[MAX_MARKS];
+      int nm = 0;
+      for (int kk = 0; kk < steps; kk++) insert_sorted(marks, &nm, t0 + kk * (t_end - t0) / steps);
+      for (int i = 0; i < s->njumps && nm < MAX_MARKS; i++)
+        if (s->jumps[i] > t0 && s->jumps[i] < t_end) insert_sorted(marks, &nm, s->jumps[i]);
+      for (int kk = 0; kk < nm; kk++) {
+        const double t = marks[kk], t_next = kk + 1 < nm ? marks[kk + 1] : t_end;
+        if (is_steer_jump(s, t) && (rc = steering_jump_at(&run, q, t))) return rc;
+        if ((rc = rk4_step(&run, q, ns, t, t_next - t, t_next))) return rc;
+      }
+    } else {
+      double t = t0, matched = -1.0;
+      double q5[AGV_NBODY + 2 * AGV_MAX_UNITS], err[AGV_NBODY + 2 * AGV_MAX_UNITS];
+      while (t < t_end - 1e-14) {
+        if (t != matched && is_steer_jump(s, t)) {
+          if ((rc = steering_jump_at(&run, q, t))) return rc;
+          matched = t;
+        }
+        double stop = t_end;
+        for (int i = 0; i < s->njumps; i++)
+          if (s->jumps[i] > t0 && s->jumps[i] < t_end && s->jumps[i] > t + 1e-14 && s->jumps[i] < stop) stop = s->jumps[i];
+        const double hh = h < stop - t ? h : stop - t;
+        if ((rc = dp_step(&run, q, ns, t, hh, q5, err))) return rc;
+        double e = 0.0;
+        for (int l = 0; l < ns; l++) {
+          const double sc = o->atol + o->rtol * fmax(fabs(q[l]), fabs(q5[l]));
+          const double x = fabs(err[l]) / sc;
+          if (x > e || isnan(x)) e = x;
+        }
+        if (isnan(e)) {
+          memcpy(Q + (size_t)(j - j0 - 1) * ns, q5, sizeof(double) * ns);
+          *fail_t = t_end;
+          return AGV_NONFINITE;
+        }
+        if (e <= 1.0 || hh < 1e-10) {
+          t = hh == stop - t ? stop : t + hh;
+          memcpy(q, q5, sizeof(double) * ns);
+        }
+        double fac = 0.9 * pow(e + 1e-16, -0.2);
+        fac = fac > 0.2 ? fac : 0.2;
+        fac = fac < 5.0 ? fac : 5.0;
+        h = hh * fac;
+      }
+    }
+    memcpy(Q + (size_t)(j - j0 - 1) * ns, q, sizeof(double) * ns);
+    if (!all_finite(q, ns)) {
+      *fail_t = t_end;
+      clock[0] = t_end;
+      clock[1] = h;
+      return AGV_NONFINITE;
+    }
+  }
+  clock[0] = (double)j1 * o->output_dt;
+  clock[1] = h;
+  return AGV_OK;
+}
+
+int agv_trace(const agv_model* m, const agv_schedule* s, const double* t, const double* Q, int ns, double* out) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  const int nst = AGV_NBODY + 2 * m->nsw;
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], a[AGV_MAX_K];
+  Geometry g = {.valid = 0};
+  int rc;
+  for (int j = 0; j < ns; j++) {
+    agv_inputs(m, s, t[j], steer, current, voltage);
+    if ((rc = evaluate(m, &g, Q + (size_t)j * nst, steer, current, voltage, s->use_voltage, a, out + (size_t)j * AGV_NOUT * m->n))) return rc;
+  }
+  return AGV_OK;
+}
