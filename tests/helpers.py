@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 
+import numpy as np
+
 MOTOR = {
     "torque_constant_Nm_per_A": 0.114,
     "gear_ratio": 9.9,
@@ -113,3 +115,14 @@ def mujoco_run(spec, schedule=None, duration=None, *, output_dt_s=0.01, **kw):
 
     o, m = _split(kw, MujocoOptions, ModelOptions)
     return simulate(spec, schedule, duration_s=duration, options=o, model_options=m, output_dt_s=output_dt_s)
+
+
+def integrate_compiled(model, schedule, duration_s, *, options, output_dt_s=0.01, q0=None):
+    """The compiled engine's ``(t, Q)`` in the numpy integrator's shape ``(k, 1, nstate)``."""
+    from agv_mj.analytic import compiled
+    from agv_mj.analytic.integrate import resolved
+
+    cm, cs = compiled.CompiledModel(model), compiled.CompiledSchedule(model, schedule)
+    q0 = None if q0 is None else np.asarray(q0).reshape(-1)
+    t, Q = compiled.integrate(cm, cs, duration_s, resolved(model, options), output_dt_s, q0=q0)
+    return t, Q[:, None, :]

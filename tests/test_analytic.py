@@ -17,7 +17,7 @@ from agv_mj.formats.vehicle import GRAVITY_MPS2
 from agv_mj.vehicle import wheel_law
 from agv_mj.vehicle.kinematics import inverse_kinematics
 from agv_mj.vehicle.load import load_spec, parse_spec
-from helpers import analytic_run, caster, driving, steered, vehicle
+from helpers import analytic_run, caster, driving, integrate_compiled, steered, vehicle
 
 MODELS = Path(__file__).parent.parent / "models"
 
@@ -145,7 +145,7 @@ def test_steady_cornering_matches_linear_bicycle_model():
     sched = Schedule(current_A={"rl": Signal.constant(I), "rr": Signal.constant(I)}, steer_rad={"fl": Signal.constant(delta), "fr": Signal.constant(delta)})
     q0 = model.initial_state(1)
     q0[0, IU] = 1.7  # start near the speed where drive balances motor damping
-    t, Q = integrate(model, InputArrays(model, [sched]), 2.0, options=AO(dt_s=4e-4, check_step=False), q0=q0)
+    t, Q = integrate_compiled(model, sched, 2.0, options=AO(dt_s=4e-4, check_step=False), q0=q0)
     u, r = Q[-1, 0, IU], Q[-1, 0, IR]
     assert abs(Q[-1, 0, IU] - Q[-11, 0, IU]) < 1e-3  # quasi-steady: u drifts slowly, r follows fast
     L = a + b
@@ -212,10 +212,9 @@ def test_rk4_error_falls_16x_when_dt_halves():
     """Fourth order on a smooth stretch: CONCIC-3 (tyres only, no Coulomb law) moving above v_eps, before its steering steps."""
     spec = load_spec(MODELS / "concic3.toml")
     model = Model(spec)
-    inp = InputArrays(model, [spec.inputs])
     q0 = model.initial_state(1)
     q0[0, IU] = 0.5
-    run_ = lambda dt: integrate(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4, q0=q0)[1][-1]  # noqa: E731
+    run_ = lambda dt: integrate_compiled(model, spec.inputs, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4, q0=q0)[1][-1]  # noqa: E731
     ref = run_(1.25e-4)
     errs = [np.max(np.abs(run_(dt) - ref)) for dt in (4e-3, 2e-3, 1e-3)]
     ratios = [errs[0] / errs[1], errs[1] / errs[2]]
@@ -226,19 +225,19 @@ def test_rk4_converges_from_rest_through_the_blend():
     """From rest the wheels cross |v| = v_eps, where the compact law is only C1: still at least third order."""
     spec = load_spec(MODELS / "concic2.toml")
     model = Model(spec)
-    inp = InputArrays(model, [spec.inputs])
-    ref = integrate(model, inp, 0.4, options=AO(dt_s=1.25e-4), output_dt_s=0.4)[1][-1]
-    errs = [np.max(np.abs(integrate(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
+    inp = spec.inputs
+    ref = integrate_compiled(model, inp, 0.4, options=AO(dt_s=1.25e-4), output_dt_s=0.4)[1][-1]
+    errs = [np.max(np.abs(integrate_compiled(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
     assert all(errs[i] / errs[i + 1] > 6 for i in range(2)), errs
 
 
 def test_adaptive_integrator_meets_its_tolerance():
     spec = load_spec(MODELS / "concic2.toml")
     model = Model(spec)
-    inp = InputArrays(model, [spec.inputs])
-    ref = integrate(model, inp, 0.5, options=AO(dt_s=1.25e-4), output_dt_s=0.5)[1][-1]
+    inp = spec.inputs
+    ref = integrate_compiled(model, inp, 0.5, options=AO(dt_s=1.25e-4), output_dt_s=0.5)[1][-1]
     for rtol in (1e-4, 1e-6):
-        q = integrate(model, inp, 0.5, options=AO(method="rk45", rtol=rtol, atol=rtol * 1e-2), output_dt_s=0.5)[1][-1]
+        q = integrate_compiled(model, inp, 0.5, options=AO(method="rk45", rtol=rtol, atol=rtol * 1e-2), output_dt_s=0.5)[1][-1]
         # Global error stays within a small multiple of the local tolerance.
         assert np.max(np.abs(q - ref) / (np.abs(ref) + 1e-2)) < 20 * rtol
 

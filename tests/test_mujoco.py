@@ -80,7 +80,7 @@ def test_straight_line_matches_closed_form():
     sched = Schedule(current_A={"left": Signal.constant(I), "right": Signal.constant(I)})
     # Small eps so sat() is the sign of the closed form; a symmetric straight
     # start has no lateral dynamics, so the step-size check is waived.
-    tr = mujoco_run(spec, sched, 1.0, v_eps_mps=1e-4, check_step=False)
+    tr = mujoco_run(spec, sched, 1.0, v_eps_mps=1e-4, check_step=False, timestep_s=5e-4)
     expected = u_inf * (1 - np.exp(-tr["time_s"] / tau))
     assert np.max(np.abs(tr["u_mps"] - expected)) < 0.01 * u_inf
     # Pure rolling: wheel spin = u / R.

@@ -13,8 +13,11 @@ error is orders smaller at its step. From MuJoCo runs at ``h``, ``h/2`` and
 
 A signal passes when ``limit`` is within the case's documented modelling
 difference (0 where both engines model the same vehicle) plus ``floor``: the
-uncertainty of the extrapolation itself (half its last correction) and 1e-9 of
-the signal's size. Samples in the first ``SETTLE_TAUS`` slip time constants
+uncertainty of the extrapolation itself and 1e-9 of the signal's size. The
+extrapolation's uncertainty is the larger of half its last correction and the
+disagreement of the two extrapolations the runs allow (from h and h/2, and
+from h/2 and h/4): where MuJoCo's error is not yet one clean power of h, the
+two disagree by about the error that is left. Samples in the first ``SETTLE_TAUS`` slip time constants
 after an input jump are left out: there MuJoCo's slip law (a first-order lag of
 time constant ``tau = 2 h``) still carries ``exp(-t / tau)`` of the jump, an
 error that is not a power of ``h`` and that extrapolation cannot remove (the
@@ -72,8 +75,9 @@ def budget(name: str, a: np.ndarray, m: list[np.ndarray], model_difference: floa
     d12, d24 = float(np.max(np.abs(m1 - m2))), float(np.max(np.abs(m2 - m4)))
     p = float(np.clip(np.log2(d12 / d24), 0.5, 3.0)) if d24 > 0 and d12 > 0 else 1.0
     star = m4 + (m4 - m2) / (2.0**p - 1.0)
+    star12 = m2 + (m2 - m1) / (2.0**p - 1.0)
     scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(m1))), 1e-300)
-    floor = 0.5 * d24 / (2.0**p - 1.0) + 1e-9 * scale
+    floor = max(0.5 * d24 / (2.0**p - 1.0), float(np.max(np.abs(star12 - star)))) + 1e-9 * scale
     err = np.abs(a - m1)
     k = int(np.argmax(err))
     return Budget(

@@ -473,21 +473,6 @@ static int all_finite(const double* q, int ns) {
   return 1;
 }
 
-// Insert x into the sorted list v (length *nv) unless present.
-static void insert_sorted(double* v, int* nv, double x) {
-  int i = *nv;
-  for (int j = 0; j < *nv; j++)
-    if (v[j] == x) return;
-  while (i > 0 && v[i - 1] > x) {
-    v[i] = v[i - 1];
-    i--;
-  }
-  v[i] = x;
-  (*nv)++;
-}
-
-#define MAX_MARKS 4096
-
 int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* o, int j0, int j1, double* clock, double* q, double* Q, double* fail_t) {
   if (bad_model(m)) return AGV_BAD_MODEL;
   const int ns = AGV_NBODY + 2 * m->nsw;
@@ -498,19 +483,20 @@ int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* 
   for (int j = j0 + 1; j <= j1; j++) {
     const double t0 = (double)(j - 1) * o->output_dt, t_end = (double)j * o->output_dt;
     if (o->method == AGV_RK4) {
-      // Steps of dt, split where an input jumps inside the interval.
+      // Steps of dt on the grid t0 + k (t_end - t0) / steps, split where an input jumps inside.
       int steps = (int)floor(o->output_dt / o->dt + 0.5);
       if (steps < 1) steps = 1;
-      if (steps > MAX_MARKS / 2) return AGV_BAD_MODEL;
-      double marks[MAX_MARKS];
-      int nm = 0;
-      for (int kk = 0; kk < steps; kk++) insert_sorted(marks, &nm, t0 + kk * (t_end - t0) / steps);
-      for (int i = 0; i < s->njumps && nm < MAX_MARKS; i++)
-        if (s->jumps[i] > t0 && s->jumps[i] < t_end) insert_sorted(marks, &nm, s->jumps[i]);
-      for (int kk = 0; kk < nm; kk++) {
-        const double t = marks[kk], t_next = kk + 1 < nm ? marks[kk + 1] : t_end;
+      int kk = 0, ji = 0;
+      double t = t0;
+      while (t < t_end) {
+        const double grid = kk + 1 < steps ? t0 + (kk + 1) * (t_end - t0) / steps : t_end;
+        while (ji < s->njumps && s->jumps[ji] <= t) ji++;
+        const double jump = ji < s->njumps && s->jumps[ji] < t_end ? s->jumps[ji] : INFINITY;
+        const double t_next = grid < jump ? grid : jump;
         if (is_steer_jump(s, t) && (rc = steering_jump_at(&run, q, t))) return rc;
         if ((rc = rk4_step(&run, q, ns, t, t_next - t, t_next))) return rc;
+        if (t_next == grid) kk++;
+        t = t_next;
       }
     } else {
       double t = t0, matched = -1.0;
