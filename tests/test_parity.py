@@ -6,9 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from agv_mj.testing import assert_parity, case_files
+from agv_mj.compare import docs
+from agv_mj.formats.docs import refresh
+from agv_mj.testing import ParityError, case_files
 
-CASES = case_files(Path(__file__).parent.parent / "compare")
+ROOT = Path(__file__).parent.parent
+CASES = case_files(ROOT / "compare")
 
 
 def test_cases_are_shipped():
@@ -19,4 +22,14 @@ def test_cases_are_shipped():
 
 @pytest.mark.parametrize("case", CASES, ids=lambda p: p.stem)
 def test_parity(case):
-    assert_parity(case)
+    # The same runs as docs/compare.md's tables (agv_mj.compare.docs), run once per process.
+    result = docs.case_result(case)
+    if not result.ok:
+        raise ParityError(f"{result.case.name} ({case}):\n  " + "\n  ".join(result.failures()))
+
+
+def test_compare_docs_tables_are_current():
+    """docs/compare.md's results and claims tables are what the cases give (python -m agv_mj.formats.docs --write)."""
+    text = (ROOT / "docs" / "compare.md").read_text()
+    assert "agv_mj.compare.docs:results" in text and "agv_mj.compare.docs:claims" in text
+    assert refresh(text) == text, "docs/compare.md is stale: run python -m agv_mj.formats.docs --write"
