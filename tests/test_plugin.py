@@ -172,15 +172,17 @@ def _spec_with(config_edit, instance=0):
     add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05, regularisation="compact")
     cfg = dict(ms.plugins[instance].config)
     config_edit(cfg)
-    ms.plugins[instance].config = cfg
+    ms.plugins[instance].config = cfg  # (reading body.plugin.config segfaults: spec.plugins[i])
     return ms
 
 
 @pytest.mark.parametrize(
     "edit,expect",
     [
-        (lambda c: c.update(cornering="abc"), "attribute 'cornering' = \"abc\" is not a finite number"),
-        (lambda c: c.update(cornering="-4000"), "attribute 'cornering' = -4000 must be >= 0"),
+        (lambda c: c.update(cornering="abc"), "attribute 'cornering' = \"abc\": value 1 is not a finite number"),
+        (lambda c: c.update(cornering="4000 4000 -4000 0"), "attribute 'cornering' = -4000 must be >= 0"),
+        (lambda c: c.update(cornering="4000 4000 0"), "attribute 'cornering' has 3 numbers but the instance is on 4 wheel bodies"),
+        (lambda c: c.update(k1=" ".join(["0.007"] * 60)), "attribute 'k1' has 60 numbers but the instance is on 4 wheel bodies"),  # never written past the wheels
         (lambda c: c.update(tau_slip="0"), "attribute 'tau_slip' = 0 must be > 0"),
         (lambda c: c.update(v_eps="1e-300"), "attribute 'v_eps' = 1e-300 must be >= 1e-09"),
         (lambda c: c.update(v_eps="nan"), "attribute 'v_eps' = \"nan\" is not a finite number"),
@@ -188,6 +190,7 @@ def _spec_with(config_edit, instance=0):
         (lambda c: c.update(load="contactt"), "valid choices: prescribed, contact"),
         (lambda c: c.update(regularisation="sqrt"), "valid choices: compact, smooth"),
         (lambda c: c.pop("tau_slip"), "attribute 'tau_slip' is missing"),
+        (lambda c: c.update(fz=""), "attribute 'fz' is missing or empty"),
         (lambda c: c.update(bogus="1"), "unrecognized attribute 'plugin:bogus'"),
     ],
 )
@@ -198,18 +201,21 @@ def test_bad_attribute_fails_the_load_naming_it(edit, expect):
         mujoco.MjData(m)
 
 
-def test_instance_on_the_world_or_on_two_bodies_is_refused():
+def test_instance_on_the_world_or_on_a_body_that_is_no_wheel_is_refused():
     ms = _spec_with(lambda c: None)
-    ms.worldbody.plugin.name = "left_law"  # world and the left wheel share one instance
-    ms.worldbody.plugin.active = True
-    with pytest.raises(ValueError, match="instance 0 is on two bodies"):
-        mujoco.MjData(ms.compile())
-    ms = _spec_with(lambda c: None)
-    ms.body("left_wheel").plugin.active = False
-    ms.body("left_wheel").plugin.name = ""
-    ms.worldbody.plugin.name = "left_law"
+    ms.worldbody.plugin.name = "wheel_law"
     ms.worldbody.plugin.active = True
     with pytest.raises(ValueError, match="instance 0 is on the world body"):
+        mujoco.MjData(ms.compile())
+    ms = _spec_with(lambda c: None)
+    ms.body("chassis").plugin.name = "wheel_law"  # not a wheel: no spin hinge
+    ms.body("chassis").plugin.active = True
+    with pytest.raises(ValueError, match="needs exactly one hinge joint, its spin axle"):
+        mujoco.MjData(ms.compile())
+    ms = _spec_with(lambda c: None)
+    ms.body("left_wheel").plugin.active = False  # three wheel bodies, four loads
+    ms.body("left_wheel").plugin.name = ""
+    with pytest.raises(ValueError, match="instance 0 is on 3 wheel bodies but attribute 'fz' has 4 numbers"):
         mujoco.MjData(ms.compile())
 
 

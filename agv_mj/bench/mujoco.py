@@ -18,6 +18,15 @@ from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import load_spec
 
 
+def bench_inputs(spec) -> Schedule:
+    """The vehicle file's own inputs; for a file without any (the imported robots) 1 A on every driven unit, so nothing measures a vehicle at rest."""
+    if spec.inputs is not None:
+        return spec.inputs
+    from agv_mj.formats.signals import Signal
+
+    return Schedule(current_A={u.name: Signal.constant(1.0) for u in spec.units if u.driven})
+
+
 def apply_inputs(sim: Simulator, d, schedule: Schedule, t: float) -> None:
     """Hold the inputs of ``schedule`` at time ``t`` (controls, ideal steering angles)."""
     ctrl, ideal = sim.controls(schedule, np.array([t]))
@@ -44,7 +53,7 @@ def step_costs(spec, bare_sim: Simulator, plug_sim: Simulator, steps: int, round
 
     def run(sim, law: bool) -> float:
         d = sim.initial_data()
-        apply_inputs(sim, d, spec.inputs or Schedule(), 1.0)
+        apply_inputs(sim, d, bench_inputs(spec), 1.0)
         ctx = sim.stepping() if law else contextlib.nullcontext()
         with ctx:
             t0 = time.perf_counter()
@@ -63,21 +72,94 @@ def step_costs(spec, bare_sim: Simulator, plug_sim: Simulator, steps: int, round
     return {k: float(np.median(v)) for k, v in times.items()}
 
 
+def same_state_costs(spec, bare_sim: Simulator, plug_sim: Simulator, *, nstart: int = 100, nstep: int = 100, rounds: int = 7) -> dict:
+    """Median seconds per step of the bare model and the plugin model from the same states.
+
+    A free-running bare model is not the plugin's vehicle: its wheels spin up
+    without ground forces, and the constraint solver (motor friction) takes
+    another path. So both models step ``nstep`` steps, in compiled rollouts,
+    from each of ``nstart`` states recorded along the plugin model's run.
+    """
+    full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    sims = (bare_sim, plug_sim)
+    datas = []
+    for sim in sims:
+        d = sim.initial_data()
+        apply_inputs(sim, d, bench_inputs(spec), 1.0)
+        datas.append(d)
+    pm, pd = plug_sim.model, datas[1]
+    x0 = np.zeros(mujoco.mj_stateSize(pm, full))
+    mujoco.mj_getState(pm, pd, x0, full)
+    ctrl = np.tile(pd.ctrl, (1, nstart * nstep, 1))
+    states, _ = rollout.rollout(pm, pd, x0[None], ctrl)
+    starts = {1: states[0, ::nstep].copy()}
+    starts[0] = starts[1][:, : mujoco.mj_stateSize(bare_sim.model, full)].copy()  # the bare model has no plugin state
+    ctrls = np.tile(pd.ctrl, (nstart, nstep, 1))
+    times = {0: [], 1: []}
+    for _ in range(rounds):
+        for k, sim in enumerate(sims):
+            t0 = time.perf_counter()
+            rollout.rollout(sim.model, datas[k], starts[k], ctrls)
+            times[k].append((time.perf_counter() - t0) / (nstart * nstep))
+    return {"bare": float(np.median(times[0])), "plugin": float(np.median(times[1]))}
+
+
 def mujoco_models(*, steps: int = 10000) -> dict:
-    """Per-step cost of each shipped thesis model: bare, Python wheel law, native plugin."""
+    """Per-step cost of each shipped model: bare, Python wheel law, native plugin.
+
+    The plugin's target (at most 1.10 times the bare step) is judged from the
+    same states (:func:`same_state_costs`); the free-running columns show what
+    each model costs on its own trajectory.
+    """
     models = sorted(MODELS.glob("*.toml"))
     out = {}
-    print(f"MuJoCo {mujoco.__version__}, {steps} steps per measurement, one run")
+    print(f"MuJoCo {mujoco.__version__}, {steps} steps per free-running measurement, one run (medians of interleaved rounds)")
+    print(f"  {'model':22s} {'base':6s} {'dt':>8s} | free-running: {'bare':>6s} {'python':>7s} {'plugin':>7s} | same states: {'bare':>6s} {'plugin':>7s} {'ratio':>6s} (target <= 1.10)")
     for path, base in [(p, b) for b in ("planar", "free") for p in models]:
         spec = load_spec(path)
         bare_sim, plug_sim, dt = simulators(spec, base)
         c = step_costs(spec, bare_sim, plug_sim, steps)
-        bare, py, pl = c["bare"], c["python"], c["plugin"]
-        out[(spec.name, base)] = (bare, py, pl)
+        s = same_state_costs(spec, bare_sim, plug_sim)
+        out[(spec.name, base)] = {**c, "same_bare": s["bare"], "same_plugin": s["plugin"], "ratio": s["plugin"] / s["bare"]}
+        us = lambda x: f"{x * 1e6:6.2f}"  # noqa: E731
         print(
-            f"  {spec.name:20s} {base:6s} dt {dt:.2g}  bare {bare * 1e6:6.1f} us/step  python law {py * 1e6:6.1f} ({py / bare:5.2f}x)  "
-            f"plugin {pl * 1e6:7.1f} ({pl / bare:5.2f}x bare, {py / pl:5.1f}x faster than python)"
+            f"  {spec.name:22s} {base:6s} {dt:8.2g} |               {us(c['bare'])} {c['python'] * 1e6:7.1f} {us(c['plugin'])} |              {us(s['bare'])} {us(s['plugin'])} {s['plugin'] / s['bare']:6.3f}"
         )
+    worst = max(v["ratio"] for v in out.values())
+    print(f"  largest plugin / bare from the same states: {worst:.3f} (target <= 1.10)")
+    return out
+
+
+def runner_costs(*, long_s: float = 10.0, short_s: float = 0.5, rounds: int = 3) -> dict:
+    """Wall per step of whole ``simulate`` runs (compiled chunks, trace from sensors) over the plugin step.
+
+    Two run lengths separate the fixed start-up (model build, plugin load,
+    trace assembly) from the cost per step: per step = (T_long - T_short) /
+    (steps_long - steps_short). Target: at most 1.3 times the plugin step.
+    """
+    from agv_mj.mujoco.simulator import simulate
+
+    out = {}
+    print(f"runner: whole simulate runs of {long_s:g} s and {short_s:g} s (medians of {rounds}), per step against the plugin step")
+    for path in sorted(MODELS.glob("*.toml")):
+        spec = load_spec(path)
+        bare_sim, plug_sim, dt = simulators(spec)
+        sched = bench_inputs(spec)
+        opts = plug_sim.options
+        walls = {long_s: [], short_s: []}
+        plug = []
+        for _ in range(rounds):
+            for length in (long_s, short_s):
+                t0 = time.perf_counter()
+                simulate(spec, sched, duration_s=length, options=opts)
+                walls[length].append(time.perf_counter() - t0)
+            plug.append(step_costs(spec, bare_sim, plug_sim, 5000, 1)["plugin"])
+        T_long, T_short = (float(np.median(walls[x])) for x in (long_s, short_s))
+        per = (T_long - T_short) / (round(long_s / dt) - round(short_s / dt))
+        step = float(np.median(plug))
+        start = T_short - per * round(short_s / dt)
+        out[spec.name] = {"per_step_s": per, "plugin_step_s": step, "startup_s": start, "ratio": per / step}
+        print(f"  {spec.name:22s} dt {dt:8.2g}: {per * 1e6:6.2f} us per step in the runner, plugin step {step * 1e6:6.2f} us, ratio {per / step:5.2f} (target <= 1.3); start-up {start * 1e3:5.0f} ms")
     return out
 
 
@@ -91,7 +173,7 @@ def rollout_threads(*, file: str | None = None, nbatch: int = 64, nstep: int = 2
     sk = mujoco.mjtState.mjSTATE_FULLPHYSICS
     x0 = np.zeros(mujoco.mj_stateSize(m, sk))
     mujoco.mj_getState(m, d, x0, sk)
-    apply_inputs(sim, d, spec.inputs, 1.0)
+    apply_inputs(sim, d, bench_inputs(spec), 1.0)
     ctrl = np.tile(d.ctrl, (nbatch, nstep, 1))
     x0 = np.tile(x0, (nbatch, 1))
     times = {1: [], 2: []}

@@ -27,6 +27,7 @@ def run(args) -> int:
         from agv_mj.bench import mujoco as bm
 
         bm.mujoco_models(steps=args.steps * 50)
+        bm.runner_costs()
         bm.rollout_threads()
         if args.comparer:
             bm.comparer()

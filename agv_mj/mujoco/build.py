@@ -11,7 +11,7 @@ the mass centre)::
                        hinge where the unit's angle is a state (free caster,
                        servo steering), else fixed at its angle
           <unit>_wheel -- spin hinge about its local y at the wheel centre B,
-                          with the wheel-law plugin instance <unit>_law
+                          referencing the vehicle's wheel-law plugin instance
 
 Masses come from :func:`agv_mj.vehicle.mass.mass_layout`, the layout the
 analytic engine uses too. Sites per unit: ``<unit>_A`` (joint A), ``<unit>_B``
@@ -255,28 +255,29 @@ def check_wheels_touch(m: mujoco.MjModel, vspec: VehicleSpec, tol_m: float = 1e-
             )
 
 
-def law_instance(unit_name: str) -> str:
-    """Name of the wheel-law plugin instance of a unit."""
-    return f"{unit_name}_law"
+LAW_INSTANCE = "wheel_law"  # the vehicle's one agv_mj.wheel_law instance
 
 
 def add_wheel_law_plugin(mspec: mujoco.MjSpec, vspec: VehicleSpec, params: dict, *, load: str, v_eps_mps: float, regularisation: str) -> None:
-    """One native ``agv_mj.wheel_law`` instance per wheel, referenced by the wheel body (load the library first: :func:`agv_mj.mujoco.plugin.load`)."""
+    """One native ``agv_mj.wheel_law`` instance for the vehicle, referenced by every wheel body (load the library first: :func:`agv_mj.mujoco.plugin.load`).
+
+    Per-wheel constants are lists in the order the wheel bodies appear in the
+    model, which is the spec's unit order (``Simulator`` checks it).
+    """
     from agv_mj.mujoco.plugin import PLUGIN_NAME
 
     mspec.activate_plugin(PLUGIN_NAME)
-    for i, u in enumerate(vspec.units):
-        name = law_instance(u.name)
-        p = mspec.add_plugin(name=name, plugin_name=PLUGIN_NAME, active=True)
-        p.config = {
-            **{k: repr(float(params[k][i])) for k in ("cornering", "k_cn", "k1", "k2", "fz")},
-            "tau_slip": repr(float(params["tau_slip"])),
-            "load": load,
-            "v_eps": repr(float(v_eps_mps)),
-            "regularisation": regularisation,
-        }
+    p = mspec.add_plugin(name=LAW_INSTANCE, plugin_name=PLUGIN_NAME, active=True)
+    p.config = {
+        **{k: " ".join(repr(float(x)) for x in params[k]) for k in ("cornering", "k_cn", "k1", "k2", "fz")},
+        "tau_slip": repr(float(params["tau_slip"])),
+        "load": load,
+        "v_eps": repr(float(v_eps_mps)),
+        "regularisation": regularisation,
+    }
+    for u in vspec.units:
         body = mspec.body(f"{u.name}_wheel")
-        body.plugin.name = name
+        body.plugin.name = LAW_INSTANCE
         body.plugin.active = True
     mspec.comment = (
         "This vehicle uses the native agv-mj wheel law, plugin agv_mj.wheel_law (libagv_mj_wheel_law.so, "

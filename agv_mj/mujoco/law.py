@@ -188,7 +188,7 @@ class WheelLaw:
         return k
 
     def apply(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """The passive callback body: add the wheel forces to ``qfrc_passive`` (wheel by wheel, as the plugin's instances)."""
+        """The passive callback body: add the wheel forces to ``qfrc_passive`` (wheel by wheel in body order, as the plugin)."""
         f = self.forces(d)
         F = f["F_long"][:, None] * f["h"] + f["F_lat"][:, None] * f["n"]
         T = (f["F_roll"] * self.R)[:, None] * f["axis"]
@@ -209,8 +209,11 @@ class WheelLaw:
         for ci in range(d.ncon):
             con = d.contact[ci]
             i = self.unit_of_geom.get(int(con.geom1), self.unit_of_geom.get(int(con.geom2)))
-            if i is None:
+            if i is None or con.efc_address < 0:
                 continue
-            mujoco.mj_contactForce(self.model, d, ci, f6)
-            Fz[i] += f6[0]
+            if con.dim == 1:  # a frictionless contact's one row is its normal force (the plugin's arithmetic)
+                Fz[i] += d.efc_force[con.efc_address]
+            else:
+                mujoco.mj_contactForce(self.model, d, ci, f6)
+                Fz[i] += f6[0]
         self.F_z = Fz

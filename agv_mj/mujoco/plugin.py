@@ -52,7 +52,7 @@ def registered() -> bool:
     b.add_geom(size=[0.1, 0, 0])
     s.activate_plugin(PLUGIN_NAME)
     p = s.add_plugin(name="probe", plugin_name=PLUGIN_NAME, active=True)
-    p.config = {"cornering": "0", "k_cn": "0", "k1": "0", "k2": "0", "tau_slip": "1", "fz": "0", "load": "prescribed", "v_eps": "0.05", "regularisation": "compact"}
+    p.config = {"cornering": "0", "k_cn": "0", "k1": "0", "k2": "0", "tau_slip": "1", "fz": "0", "load": "prescribed", "v_eps": "0.05", "regularisation": "compact"}  # one wheel
     b.plugin.name = "probe"
     b.plugin.active = True
     try:

@@ -7,9 +7,9 @@ for bit (a test holds them to it):
 
 * :func:`run_compiled` (the native plugin): every control of the run is one
   array computed before it starts (the signals are evaluated on arrays of
-  times), and ``mujoco.rollout`` steps through it in chunks, each one from an
-  output time or a change of an ideal steering angle (which turns a fork in
-  the model) to the next; the warm start carries over between chunks;
+  times), and ``mujoco.rollout`` steps through it in chunks, each one from a
+  change of an ideal steering angle (which turns a fork in the model) to the
+  next; the warm start carries over between chunks;
 * :func:`run_reference` (any law; the Python law needs it): ``mj_step`` from
   Python, one step at a time.
 
@@ -97,37 +97,54 @@ def _samples(sim, duration_s: float, output_dt_s: float):
     return dt, n_out, per_out
 
 
+MAX_CHUNK_STEPS = 2000  # one rollout call's rows of state and sensors: a buffer reused for every chunk
+
+
 def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None) -> Trace:
-    """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring)."""
+    """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring).
+
+    A chunk runs from one change of an ideal steering angle (which turns a fork
+    in the model) to the next, at most :data:`MAX_CHUNK_STEPS` steps; the
+    rollout's sensor rows at the output steps are the trace's samples (the
+    sensors of step ``k`` are those of the state at ``t_k`` under its controls),
+    the loads the plugin state before those steps.
+    """
     if sim.force_law != "plugin":
         raise EngineError("the compiled runner needs the native plugin law; the Python law runs in run_reference")
     m = sim.model
     dt, n_out, per_out = _samples(sim, duration_s, output_dt_s)
     K = n_out * per_out
     ctrl, ideal = sim.controls(schedule, np.arange(K + 1) * dt)
-    # Chunk starts: every output step, and every step where an ideal steering angle changes.
-    starts = set(range(0, K, per_out))
+    starts = {0}
     if ideal.shape[1]:
-        starts |= set(np.flatnonzero(np.any(ideal[1:K] != ideal[: K - 1], axis=1)) + 1)
+        starts |= set((np.flatnonzero(np.any(ideal[1:K] != ideal[: K - 1], axis=1)) + 1).tolist())
     starts = sorted(starts)
+    bounds = []
+    for c, k0 in enumerate(starts):
+        k1 = starts[c + 1] if c + 1 < len(starts) else K
+        bounds += [(k, min(k + MAX_CHUNK_STEPS, k1)) for k in range(k0, k1, MAX_CHUNK_STEPS)]
     d = sim.initial_data()
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.zeros(mujoco.mj_stateSize(m, full))
     mujoco.mj_getState(m, d, state, full)
     sens = np.zeros((n_out + 1, m.nsensordata))
     F_z = np.zeros((n_out + 1, sim.law.n))
-    for c, k0 in enumerate(starts):
-        k1 = starts[c + 1] if c + 1 < len(starts) else K
-        if k0 % per_out == 0:
-            F_z[k0 // per_out] = state_plugin(sim, state)
-        sim.set_ideal(m, ideal[k0])
-        st, sd = rollout.rollout(m, d, state[None], ctrl[None, k0:k1], initial_warmstart=d.qacc_warmstart[None].copy())
-        check_warnings(d, k1 * dt)
-        if k0 % per_out == 0:
-            sens[k0 // per_out] = sd[0, 0]
-        state = st[0, -1]
-        if progress is not None and k1 % (50 * per_out) == 0:
-            progress(k1 / K)
+    done = 0
+    ctrl = np.ascontiguousarray(ctrl)
+    spec_ctrl = int(mujoco.mjtState.mjSTATE_CTRL)
+    longest = max((k1 - k0 for k0, k1 in bounds), default=0)
+    st_buf, sd_buf = np.empty((1, longest, state.size)), np.empty((1, longest, m.nsensordata))
+    with rollout.Rollout(nthread=0) as pool:
+        for k0, k1 in bounds:
+            sim.set_ideal(m, ideal[k0])
+            st, sd = st_buf[:, : k1 - k0], sd_buf[:, : k1 - k0]
+            # Shapes are exact here, so the wrapper's checks are skipped: they cost more than a short chunk.
+            pool.rollout([m], [d], state[None].copy(), ctrl[None, k0:k1], skip_checks=True, nstep=k1 - k0, control_spec=spec_ctrl,
+                         initial_warmstart=d.qacc_warmstart[None].copy(), state=st, sensordata=sd)
+            state = _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z)
+            if progress is not None and k1 // (50 * per_out) > done:
+                done = k1 // (50 * per_out)
+                progress(k1 / K)
     # The last sample: the final state with the controls of that time.
     F_z[n_out] = state_plugin(sim, state)
     d.ctrl[:] = ctrl[K]
@@ -137,6 +154,19 @@ def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01,
     if progress is not None:
         progress(1.0)
     return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt)
+
+
+def _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z) -> np.ndarray:
+    """Check a chunk's warnings, keep its output steps' sensors and loads; returns the state at its end."""
+    check_warnings(d, k1 * dt)
+        # Output steps inside the chunk: their sensors, and the loads the plugin held before them.
+    first = -(-k0 // per_out) * per_out
+    ks = np.arange(first, k1, per_out)
+    if len(ks):
+        sens[ks // per_out] = sd[0, ks - k0]
+        before = np.where(ks > k0, ks - k0 - 1, -1)
+        F_z[ks // per_out] = np.where((before >= 0)[:, None], st[0, np.maximum(before, 0)][:, sim.plugin_offset + sim.plugin_state], state_plugin(sim, state))
+    return st[0, -1].copy()  # the buffer is reused by the next chunk
 
 
 def state_plugin(sim, state: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import Trace
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.mujoco import plugin
-from agv_mj.mujoco.build import add_wheel_law_plugin, axis_angle_quat, build_spec, check_wheels_touch, law_instance, resolved, voltage_drive
+from agv_mj.mujoco.build import LAW_INSTANCE, add_wheel_law_plugin, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
 from agv_mj.mujoco.law import WheelLaw, installed, law_parameters
 from agv_mj.mujoco.runner import run_compiled, run_reference
 from agv_mj.vehicle.arrays import VehicleArrays
@@ -55,9 +55,11 @@ class Simulator:
         self.arr = arr = VehicleArrays(vspec, model_options)
         self.law = WheelLaw(vspec, m, options, model_options)
         self.plugin_state = None
+        if np.any(np.diff(self.law.wheel_body) <= 0):
+            raise EngineError("internal: the wheel bodies are not in the units' order; the plugin's per-wheel attributes would not match")
         if force_law == "plugin":
-            ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, law_instance(u.name)) for u in vspec.units]
-            self.plugin_state = m.plugin_stateadr[ids]
+            k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, LAW_INSTANCE)
+            self.plugin_state = m.plugin_stateadr[k] + np.arange(len(vspec.units))
         act = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
         self.drive_act = {u.name: act(f"{u.name}_drive") for u in vspec.units if u.driven}
         self.steer_act = {u.name: act(f"{u.name}_steer") for i, u in enumerate(vspec.units) if u.steered and arr.has_state[i]}

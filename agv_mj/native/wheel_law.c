@@ -1,10 +1,12 @@
 // agv-mj wheel law as a native MuJoCo engine plugin ("agv_mj.wheel_law").
 //
-// One instance per wheel: the wheel body carries <plugin instance="..."/>, and
-// the instance finds its body through m->body_plugin, its radius from the
-// body's collision sphere and its spin inertia (body inertia about the spin
-// axle plus the spin joint's armature) from the model. The attributes carry
-// only what the model does not hold: the force-law constants.
+// One instance per vehicle, like MuJoCo's cable plugin: every wheel body of the
+// vehicle carries <plugin instance="..."/>, and the instance finds its wheels
+// through m->body_plugin (in body order), each wheel's radius from its
+// collision sphere and its spin inertia (body inertia about the spin axle plus
+// the spin joint's armature) from the model. The attributes carry only what
+// the model does not hold: the force-law constants, one number per wheel body
+// (in the order the bodies appear in the model) or one for the vehicle.
 //
 // The law (wheel_law.h; the Python reference is agv_mj/mujoco/law.py):
 //   lateral      -C_alpha * slip angle, or Coulomb -k_cn F_z sat(v_lat)
@@ -19,10 +21,11 @@
 //
 // Configuration problems make init fail with a warning that names the
 // attribute, the value and the fix (MuJoCo then refuses to make the mjData);
-// the compute path never fails.
+// the compute path never fails, and no parse writes past what it was given.
 
 #include <math.h>
 #include <stdio.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -47,14 +50,23 @@ static const char kLaw[] = "regularisation";
 static const char* const kAttributes[] = {kCornering, kKcn, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
+// One wheel of an instance.
+typedef struct {
+  int body, geom;                // the wheel body and its collision sphere
+  int chain_begin, chain_len;    // its dofs (it, its ancestors) in Config.chain
+  mjtNum radius, c_slip;         // from the model
+  mjtNum cornering, k_cn, k1, k2, fz;  // from the attributes
+} Wheel;
+
 // Configuration of one instance, parsed once per model.
 typedef struct {
   const mjModel* model;
-  int body, geom;  // the wheel body and its collision sphere
-  int nchain;      // dofs that move the wheel body (it, its ancestors)
-  int* chain;
-  mjtNum radius, c_slip;
-  mjtNum cornering, k_cn, k1, k2, fz, v_eps;
+  int nwheel;
+  Wheel* wheel;
+  int* chain;          // nwheel x nv at most
+  int* wheel_of_geom;  // ngeom: the wheel a geom is the collision sphere of, -1 otherwise
+  int alloc_nv, alloc_ngeom;  // the sizes the arrays were made for
+  mjtNum v_eps;
   int contact_load, law;
 } Config;
 
@@ -62,7 +74,41 @@ typedef struct {
   char text[400];
 } Message;
 
-// A number attribute: finite, at least lo (strictly above when strict).
+// Parse one number at *p (leading blanks skipped); returns 0 when there is none.
+static int next_number(const char** p, double* x, int* bad) {
+  const char* s = *p;
+  while (*s == ' ' || *s == '\t' || *s == '\n') s++;
+  if (!*s) return 0;
+  char* end = NULL;
+  *x = strtod(s, &end);
+  *bad = end == s || (*end && *end != ' ' && *end != '\t' && *end != '\n') || !isfinite(*x);
+  if (end == s) {  // skip the token that is not a number
+    while (*end && *end != ' ' && *end != '\t' && *end != '\n') end++;
+  }
+  while (*end && *end != ' ' && *end != '\t' && *end != '\n') end++;
+  *p = end;
+  return 1;
+}
+
+// How many blank-separated values an attribute holds (nothing is stored).
+static int count_values(const mjModel* m, int instance, const char* key) {
+  const char* v = mj_getPluginConfig(m, instance, key);
+  if (!v) return 0;
+  int n = 0, bad = 0;
+  double x;
+  while (next_number(&v, &x, &bad)) n++;
+  return n;
+}
+
+static int check_range(const char* key, double x, mjtNum lo, int strict, Message* msg) {
+  if (strict ? !(x > lo) : !(x >= lo)) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = %g must be %s %g", PLUGIN_NAME, key, x, strict ? ">" : ">=", lo);
+    return 0;
+  }
+  return 1;
+}
+
+// A number attribute: one finite value, at least lo (strictly above when strict).
 static int read_number(const mjModel* m, int instance, const char* key, mjtNum lo, int strict, mjtNum* out, Message* msg) {
   const char* v = mj_getPluginConfig(m, instance, key);
   if (!v || !v[0]) {
@@ -76,11 +122,35 @@ static int read_number(const mjModel* m, int instance, const char* key, mjtNum l
     snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = \"%.64s\" is not a finite number", PLUGIN_NAME, key, v);
     return 0;
   }
-  if (strict ? !(x > lo) : !(x >= lo)) {
-    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = %g must be %s %g", PLUGIN_NAME, key, x, strict ? ">" : ">=", lo);
+  if (!check_range(key, x, lo, strict, msg)) return 0;
+  *out = x;
+  return 1;
+}
+
+// A per-wheel attribute: exactly nwheel finite values >= lo, stored in wheel[i] at offset.
+static int read_wheel_numbers(const mjModel* m, int instance, const char* key, mjtNum lo, Config* c, size_t offset, Message* msg) {
+  const char* v = mj_getPluginConfig(m, instance, key);
+  if (!v || !v[0]) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' is missing; give one number per wheel body (agv-mj writes it)", PLUGIN_NAME, key);
     return 0;
   }
-  *out = x;
+  const char* p = v;
+  int n = 0, bad = 0;
+  double x;
+  while (next_number(&p, &x, &bad)) {
+    if (bad) {
+      snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = \"%.64s\": value %d is not a finite number", PLUGIN_NAME, key, v, n + 1);
+      return 0;
+    }
+    if (!check_range(key, x, lo, 0, msg)) return 0;
+    if (n < c->nwheel) *(mjtNum*)((char*)(c->wheel + n) + offset) = x;  // never past the wheels
+    n++;
+  }
+  if (n != c->nwheel) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' has %d numbers but the instance is on %d wheel bodies; give one number per wheel body, in the order the bodies appear in the model",
+             PLUGIN_NAME, key, n, c->nwheel);
+    return 0;
+  }
   return 1;
 }
 
@@ -96,44 +166,6 @@ static int read_choice(const mjModel* m, int instance, const char* key, const ch
   }
   snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' = \"%.64s\" is not a valid choice; valid choices: %s, %s", PLUGIN_NAME, key, v ? v : "", a, b);
   return 0;
-}
-
-// The wheel body of an instance: exactly one body, not the world, with a spin hinge and a collision sphere.
-static int find_wheel(const mjModel* m, int instance, Config* c, Message* msg) {
-  c->body = -1;
-  for (int b = 0; b < m->nbody; b++) {
-    if (m->body_plugin[b] != instance) continue;
-    if (c->body >= 0) {
-      snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on two bodies (%d and %d); give every wheel its own instance", PLUGIN_NAME, instance, c->body, b);
-      return 0;
-    }
-    c->body = b;
-  }
-  if (c->body < 0) {
-    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on no body; put <plugin instance=\"...\"/> in the wheel's body", PLUGIN_NAME, instance);
-    return 0;
-  }
-  if (c->body == 0) {
-    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on the world body; it belongs in a wheel body", PLUGIN_NAME, instance);
-    return 0;
-  }
-  int b = c->body;
-  if (m->body_jntnum[b] != 1 || m->jnt_type[m->body_jntadr[b]] != mjJNT_HINGE) {
-    snprintf(msg->text, sizeof(msg->text), "%s: body %d (instance %d) needs exactly one hinge joint, its spin axle", PLUGIN_NAME, b, instance);
-    return 0;
-  }
-  c->geom = -1;
-  for (int g = m->body_geomadr[b]; g < m->body_geomadr[b] + m->body_geomnum[b]; g++) {
-    if (m->geom_type[g] == mjGEOM_SPHERE) {
-      c->geom = g;
-      break;
-    }
-  }
-  if (c->geom < 0 || !(m->geom_size[3 * c->geom] > 0)) {
-    snprintf(msg->text, sizeof(msg->text), "%s: body %d (instance %d) has no collision sphere to take the wheel radius from", PLUGIN_NAME, b, instance);
-    return 0;
-  }
-  return 1;
 }
 
 // Spin inertia about the axle: the body's inertia along the joint axis plus the armature.
@@ -155,53 +187,112 @@ static int dof_chain(const mjModel* m, int b, int* chain) {
   return n;
 }
 
-// Parse and check; on a problem return 0 with the message (the config is then not usable).
-static int parse_config(const mjModel* m, int instance, Config* c, Message* msg) {
-  int* chain = c->chain;
-  memset(c, 0, sizeof(*c));
-  c->chain = chain;
-  c->model = m;
-  mjtNum tau;
-  if (!find_wheel(m, instance, c, msg)) return 0;
-  if (!read_number(m, instance, kCornering, 0, 0, &c->cornering, msg)) return 0;
-  if (!read_number(m, instance, kKcn, 0, 0, &c->k_cn, msg)) return 0;
-  if (!read_number(m, instance, kK1, 0, 0, &c->k1, msg)) return 0;
-  if (!read_number(m, instance, kK2, 0, 0, &c->k2, msg)) return 0;
-  if (!read_number(m, instance, kTauSlip, 0, 1, &tau, msg)) return 0;
-  if (!read_number(m, instance, kFz, 0, 0, &c->fz, msg)) return 0;
-  if (!read_number(m, instance, kVeps, V_EPS_MIN, 0, &c->v_eps, msg)) return 0;
-  if (!read_choice(m, instance, kLoad, "prescribed", "contact", &c->contact_load, msg)) return 0;
-  if (!read_choice(m, instance, kLaw, "compact", "smooth", &c->law, msg)) return 0;
-  c->radius = m->geom_size[3 * c->geom];
-  c->c_slip = spin_inertia(m, c->body) / (c->radius * c->radius) / tau;
-  c->nchain = dof_chain(m, c->body, c->chain);
+// The instance's wheel bodies, in body order: each with one hinge (its spin axle) and a collision sphere.
+static int find_wheels(const mjModel* m, int instance, Config* c, Message* msg) {
+  if (m->body_plugin[0] == instance) {
+    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on the world body; it belongs in the wheel bodies", PLUGIN_NAME, instance);
+    return 0;
+  }
+  int n = 0;
+  for (int b = 1; b < m->nbody; b++) {
+    if (m->body_plugin[b] != instance) continue;
+    if (m->body_jntnum[b] != 1 || m->jnt_type[m->body_jntadr[b]] != mjJNT_HINGE) {
+      snprintf(msg->text, sizeof(msg->text), "%s: body %d (instance %d) needs exactly one hinge joint, its spin axle", PLUGIN_NAME, b, instance);
+      return 0;
+    }
+    int geom = -1;
+    for (int g = m->body_geomadr[b]; g < m->body_geomadr[b] + m->body_geomnum[b]; g++) {
+      if (m->geom_type[g] == mjGEOM_SPHERE) {
+        geom = g;
+        break;
+      }
+    }
+    if (geom < 0 || !(m->geom_size[3 * geom] > 0)) {
+      snprintf(msg->text, sizeof(msg->text), "%s: body %d (instance %d) has no collision sphere to take the wheel radius from", PLUGIN_NAME, b, instance);
+      return 0;
+    }
+    if (n < c->nwheel) {
+      c->wheel[n].body = b;
+      c->wheel[n].geom = geom;
+    }
+    n++;
+  }
+  if (n == 0) {
+    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on no body; put <plugin instance=\"...\"/> in each wheel body", PLUGIN_NAME, instance);
+    return 0;
+  }
+  if (n != c->nwheel) {
+    snprintf(msg->text, sizeof(msg->text), "%s: instance %d is on %d wheel bodies but attribute '%s' has %d numbers; give one number per wheel body", PLUGIN_NAME, instance, n, kFz,
+             c->nwheel);
+    return 0;
+  }
   return 1;
 }
 
-static Config* new_config(const mjModel* m) {
-  Config* c = (Config*)calloc(1, sizeof(Config));
-  if (!c) return NULL;
-  c->chain = (int*)calloc(m->nv > 0 ? m->nv : 1, sizeof(int));
-  if (!c->chain) {
-    free(c);
-    return NULL;
-  }
-  return c;
-}
-
 static void free_config(Config* c) {
-  if (c) free(c->chain);
+  if (!c) return;
+  free(c->wheel);
+  free(c->chain);
+  free(c->wheel_of_geom);
   free(c);
 }
 
+// Allocate for the wheels the fz attribute names (the state size) and this model.
+static Config* new_config(const mjModel* m, int instance) {
+  Config* c = (Config*)calloc(1, sizeof(Config));
+  if (!c) return NULL;
+  c->nwheel = count_values(m, instance, kFz);
+  const int nw = c->nwheel > 0 ? c->nwheel : 1;
+  c->wheel = (Wheel*)calloc(nw, sizeof(Wheel));
+  c->chain = (int*)calloc((size_t)nw * (m->nv > 0 ? m->nv : 1), sizeof(int));
+  c->wheel_of_geom = (int*)calloc(m->ngeom > 0 ? m->ngeom : 1, sizeof(int));
+  if (!c->wheel || !c->chain || !c->wheel_of_geom) {
+    free_config(c);
+    return NULL;
+  }
+  c->alloc_nv = m->nv;
+  c->alloc_ngeom = m->ngeom;
+  return c;
+}
+
+// Parse and check for model m; on a problem return 0 with the message (the config is then not usable).
+static int parse_config(const mjModel* m, int instance, Config* c, Message* msg) {
+  c->model = m;
+  mjtNum tau;
+  if (c->nwheel == 0) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' is missing or empty; give the normal load of each wheel body, in the order the bodies appear in the model", PLUGIN_NAME, kFz);
+    return 0;
+  }
+  if (!find_wheels(m, instance, c, msg)) return 0;
+  if (!read_wheel_numbers(m, instance, kCornering, 0, c, offsetof(Wheel, cornering), msg)) return 0;
+  if (!read_wheel_numbers(m, instance, kKcn, 0, c, offsetof(Wheel, k_cn), msg)) return 0;
+  if (!read_wheel_numbers(m, instance, kK1, 0, c, offsetof(Wheel, k1), msg)) return 0;
+  if (!read_wheel_numbers(m, instance, kK2, 0, c, offsetof(Wheel, k2), msg)) return 0;
+  if (!read_wheel_numbers(m, instance, kFz, 0, c, offsetof(Wheel, fz), msg)) return 0;
+  if (!read_number(m, instance, kTauSlip, 0, 1, &tau, msg)) return 0;
+  if (!read_number(m, instance, kVeps, V_EPS_MIN, 0, &c->v_eps, msg)) return 0;
+  if (!read_choice(m, instance, kLoad, "prescribed", "contact", &c->contact_load, msg)) return 0;
+  if (!read_choice(m, instance, kLaw, "compact", "smooth", &c->law, msg)) return 0;
+  for (int g = 0; g < m->ngeom; g++) c->wheel_of_geom[g] = -1;
+  int used = 0;
+  for (int i = 0; i < c->nwheel; i++) {
+    Wheel* w = c->wheel + i;
+    w->radius = m->geom_size[3 * w->geom];
+    w->c_slip = spin_inertia(m, w->body) / (w->radius * w->radius) / tau;
+    w->chain_begin = used;
+    w->chain_len = dof_chain(m, w->body, c->chain + used);
+    used += w->chain_len;
+    c->wheel_of_geom[w->geom] = i;
+  }
+  return 1;
+}
+
 static int nstate(const mjModel* m, int instance) {
-  (void)m;
-  (void)instance;
-  return 1;  // the cached normal load
+  return count_values(m, instance, kFz);  // the cached normal load of each wheel
 }
 
 static int init(const mjModel* m, mjData* d, int instance) {
-  Config* c = new_config(m);
+  Config* c = new_config(m, instance);
   Message msg = {{0}};
   if (!c) {
     mju_warning("%s: out of memory", PLUGIN_NAME);
@@ -213,7 +304,8 @@ static int init(const mjModel* m, mjData* d, int instance) {
     return -1;
   }
   d->plugin_data[instance] = (uintptr_t)c;
-  d->plugin_state[m->plugin_stateadr[instance]] = c->fz;
+  mjtNum* state = d->plugin_state + m->plugin_stateadr[instance];
+  for (int i = 0; i < c->nwheel; i++) state[i] = c->wheel[i].fz;
   return 0;
 }
 
@@ -223,13 +315,21 @@ static void destroy(mjData* d, int instance) {
 }
 
 static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance) {
+  // dest already holds a configuration (its own, or the one init made for a new mjData): replace it.
+  free_config((Config*)dest->plugin_data[instance]);
+  dest->plugin_data[instance] = 0;
   const Config* s = (const Config*)src->plugin_data[instance];
-  Config* c = new_config(m);
-  if (c && s) {
-    int* chain = c->chain;
-    memcpy(c, s, sizeof(Config));
-    c->chain = chain;
-    memcpy(c->chain, s->chain, sizeof(int) * (m->nv > 0 ? m->nv : 1));
+  Config* c = s ? new_config(m, instance) : NULL;
+  if (c && c->nwheel == s->nwheel) {
+    memcpy(c->wheel, s->wheel, sizeof(Wheel) * s->nwheel);
+    memcpy(c->chain, s->chain, sizeof(int) * (size_t)s->nwheel * (m->nv > 0 ? m->nv : 1));
+    memcpy(c->wheel_of_geom, s->wheel_of_geom, sizeof(int) * (m->ngeom > 0 ? m->ngeom : 1));
+    c->model = s->model;
+    c->v_eps = s->v_eps;
+    c->contact_load = s->contact_load;
+    c->law = s->law;
+  } else if (c) {
+    c->model = NULL;  // re-parsed on first use
   }
   dest->plugin_data[instance] = (uintptr_t)c;
 }
@@ -238,7 +338,8 @@ static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int
   (void)m;
   (void)instance;
   const Config* c = (const Config*)plugin_data;
-  plugin_state[0] = c ? c->fz : 0;
+  if (!c || !c->model) return;
+  for (int i = 0; i < c->nwheel; i++) plugin_state[i] = c->wheel[i].fz;
 }
 
 // The configuration for the model being stepped (mujoco.rollout may step one
@@ -248,7 +349,7 @@ static const Config* config_for(const mjModel* m, mjData* d, int instance) {
   if (!c) return NULL;
   if (c->model != m) {
     Message msg;
-    if (!parse_config(m, instance, c, &msg)) {
+    if (c->nwheel != count_values(m, instance, kFz) || m->nv > c->alloc_nv || m->ngeom > c->alloc_ngeom || !parse_config(m, instance, c, &msg)) {
       c->model = NULL;
       return NULL;
     }
@@ -256,73 +357,90 @@ static const Config* config_for(const mjModel* m, mjData* d, int instance) {
   return c;
 }
 
+// a x b, as mju_cross computes it (inlined: a call into libmujoco per product costs more than the product).
+static inline void cross3(mjtNum* res, const mjtNum* a, const mjtNum* b) {
+  res[0] = a[1] * b[2] - a[2] * b[1];
+  res[1] = a[2] * b[0] - a[0] * b[2];
+  res[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   if (!(capability_bit & mjPLUGIN_PASSIVE)) return;
   const Config* c = config_for(m, d, instance);
   if (!c) return;
-  const mjtNum Fz = d->plugin_state[m->plugin_stateadr[instance]];
-  const int b = c->body;
-  const mjtNum* xpos = d->xpos + 3 * b;
-  const mjtNum* xmat = d->xmat + 9 * b;
-  // Spin axis (local y) in world; heading h = axis x up, lateral n = up x h.
-  const mjtNum axis[3] = {xmat[1], xmat[4], xmat[7]};
-  mjtNum h[3] = {axis[1], -axis[0], 0};
-  const mjtNum hn = sqrt(h[0] * h[0] + h[1] * h[1]);
-  h[0] /= hn;
-  h[1] /= hn;
-  const mjtNum n[3] = {-h[1], h[0], 0};
-  // Velocities from the body's spatial velocity at its tree's centre of mass.
-  const mjtNum* pc = d->subtree_com + 3 * m->body_rootid[b];
-  const mjtNum* w = d->cvel + 6 * b;
-  const mjtNum* vlin = w + 3;
-  const mjtNum R = c->radius;
-  const mjtNum rB[3] = {xpos[0] - pc[0], xpos[1] - pc[1], xpos[2] - pc[2]};
-  mjtNum wxr[3];
-  mju_cross(wxr, w, rB);
-  const mjtNum vB[3] = {vlin[0] + wxr[0], vlin[1] + wxr[1], vlin[2] + wxr[2]};
-  const mjtNum rC[3] = {0, 0, -R};
-  mju_cross(wxr, w, rC);
-  const mjtNum vC[3] = {vB[0] + wxr[0], vB[1] + wxr[1], vB[2] + wxr[2]};
-  const mjtNum v_long = h[0] * vB[0] + h[1] * vB[1];
-  const mjtNum v_lat = n[0] * vB[0] + n[1] * vB[1];
-  const mjtNum v_slip = h[0] * vC[0] + h[1] * vC[1];
-  const mjtNum speed = sqrt(vB[0] * vB[0] + vB[1] * vB[1]);
+  const mjtNum* load = d->plugin_state + m->plugin_stateadr[instance];
   const mjtNum eps = c->v_eps;
-  const mjtNum alpha = agv_slip_angle(v_long, v_lat, eps, c->law);
-  const mjtNum F_lat = agv_lateral_force(alpha, c->cornering, v_lat, Fz, c->k_cn, eps, c->law);
-  const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, c->k1, c->k2, eps, c->law);
-  const mjtNum F_slip = -c->c_slip * v_slip;
-  mjtNum force[3], torque[3];
-  for (int k = 0; k < 3; k++) {
-    force[k] = F_slip * h[k] + F_lat * n[k];
-    torque[k] = F_roll * R * axis[k];
-  }
-  // Generalised force of the wrench at the contact point: J^T (f, tau) through the dof motions cdof.
-  const mjtNum rP[3] = {rB[0], rB[1], rB[2] - R};
-  mjtNum tc[3];
-  mju_cross(tc, rP, force);
-  for (int k = 0; k < 3; k++) tc[k] += torque[k];
-  for (int i = 0; i < c->nchain; i++) {
-    const int j = c->chain[i];
-    const mjtNum* cd = d->cdof + 6 * j;
-    d->qfrc_passive[j] += (cd[0] * tc[0] + cd[1] * tc[1] + cd[2] * tc[2]) + (cd[3] * force[0] + cd[4] * force[1] + cd[5] * force[2]);
+  for (int i = 0; i < c->nwheel; i++) {
+    const Wheel* wh = c->wheel + i;
+    const mjtNum Fz = load[i];
+    const int b = wh->body;
+    const mjtNum* xpos = d->xpos + 3 * b;
+    const mjtNum* xmat = d->xmat + 9 * b;
+    // Spin axis (local y) in world; heading h = axis x up, lateral n = up x h.
+    const mjtNum axis[3] = {xmat[1], xmat[4], xmat[7]};
+    mjtNum h[3] = {axis[1], -axis[0], 0};
+    const mjtNum hn = sqrt(h[0] * h[0] + h[1] * h[1]);
+    h[0] /= hn;
+    h[1] /= hn;
+    const mjtNum n[3] = {-h[1], h[0], 0};
+    // Velocities from the body's spatial velocity at its tree's centre of mass.
+    const mjtNum* pc = d->subtree_com + 3 * m->body_rootid[b];
+    const mjtNum* w = d->cvel + 6 * b;
+    const mjtNum* vlin = w + 3;
+    const mjtNum R = wh->radius;
+    const mjtNum rB[3] = {xpos[0] - pc[0], xpos[1] - pc[1], xpos[2] - pc[2]};
+    mjtNum wxr[3];
+    cross3(wxr, w, rB);
+    const mjtNum vB[3] = {vlin[0] + wxr[0], vlin[1] + wxr[1], vlin[2] + wxr[2]};
+    const mjtNum rC[3] = {0, 0, -R};
+    cross3(wxr, w, rC);
+    const mjtNum vC[3] = {vB[0] + wxr[0], vB[1] + wxr[1], vB[2] + wxr[2]};
+    const mjtNum v_long = h[0] * vB[0] + h[1] * vB[1];
+    const mjtNum v_lat = n[0] * vB[0] + n[1] * vB[1];
+    const mjtNum v_slip = h[0] * vC[0] + h[1] * vC[1];
+    const mjtNum speed = sqrt(vB[0] * vB[0] + vB[1] * vB[1]);
+    const mjtNum alpha = agv_slip_angle(v_long, v_lat, eps, c->law);
+    const mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, eps, c->law);
+    const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
+    const mjtNum F_slip = -wh->c_slip * v_slip;
+    mjtNum force[3], torque[3];
+    for (int k = 0; k < 3; k++) {
+      force[k] = F_slip * h[k] + F_lat * n[k];
+      torque[k] = F_roll * R * axis[k];
+    }
+    // Generalised force of the wrench at the contact point: J^T (f, tau) through the dof motions cdof.
+    const mjtNum rP[3] = {rB[0], rB[1], rB[2] - R};
+    mjtNum tc[3];
+    cross3(tc, rP, force);
+    for (int k = 0; k < 3; k++) tc[k] += torque[k];
+    const int* chain = c->chain + wh->chain_begin;
+    for (int q = 0; q < wh->chain_len; q++) {
+      const int j = chain[q];
+      const mjtNum* cd = d->cdof + 6 * j;
+      d->qfrc_passive[j] += (cd[0] * tc[0] + cd[1] * tc[1] + cd[2] * tc[2]) + (cd[3] * force[0] + cd[4] * force[1] + cd[5] * force[2]);
+    }
   }
 }
 
-// After the step's solver: cache the wheel's normal contact force (contact mode).
+// After the step's solver: cache each wheel's normal contact force (contact mode).
 static void advance(const mjModel* m, mjData* d, int instance) {
   const Config* c = config_for(m, d, instance);
   if (!c || !c->contact_load) return;
-  mjtNum Fz = 0;
+  mjtNum* load = d->plugin_state + m->plugin_stateadr[instance];
+  for (int i = 0; i < c->nwheel; i++) load[i] = 0;
   for (int k = 0; k < d->ncon; k++) {
     const mjContact* con = d->contact + k;
-    if (con->geom[0] == c->geom || con->geom[1] == c->geom) {
+    int i = con->geom[0] >= 0 && con->geom[0] < m->ngeom ? c->wheel_of_geom[con->geom[0]] : -1;
+    if (i < 0 && con->geom[1] >= 0 && con->geom[1] < m->ngeom) i = c->wheel_of_geom[con->geom[1]];
+    if (i < 0 || con->efc_address < 0) continue;
+    if (con->dim == 1) {
+      load[i] += d->efc_force[con->efc_address];  // a frictionless contact's one row is its normal force
+    } else {
       mjtNum f6[6];
       mj_contactForce(m, d, k, f6);
-      Fz += f6[0];
+      load[i] += f6[0];
     }
   }
-  d->plugin_state[m->plugin_stateadr[instance]] = Fz;
 }
 
 mjPLUGIN_LIB_INIT(agv_mj_wheel_law) {
