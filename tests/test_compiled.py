@@ -74,6 +74,23 @@ def test_rhs_and_outputs_at_random_states(path, options):
                 assert close(np.asarray(want)[0], out[k], floor=1e-2), (dof, col)
 
 
+def test_four_dof_with_a_sprung_mass_and_dynamic_loads():
+    from test_analytic import roll_vehicle
+
+    base = roll_vehicle(30.0)
+    for spec in (base, replace(base, load=replace(base.load, model="dynamic"))):
+        model = Model(spec)
+        cm = compiled.CompiledModel(model)
+        rng = np.random.default_rng(11)
+        for q, steer, current in random_states(model, rng):
+            assert close(model.rhs(q[None], steer[None], current[None])[0], compiled.rhs(cm, q, steer, current))
+        sched = exciting_schedule(spec)
+        a = simulate(spec, sched, duration_s=0.3, options=AnalyticOptions(engine="numpy"))
+        b = simulate(spec, sched, duration_s=0.3)
+        for col in ("roll_rad", "p_radps", "r_radps", "front.F_z_N", "rl.F_z_N"):
+            assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * max(float(np.max(np.abs(a[col]))), 1e-300), col
+
+
 def test_voltage_drive_and_dynamic_loads():
     spec = load_spec(ROOT / "models" / "concic2.toml")
     spec = replace(spec, load=replace(spec.load, model="dynamic"))

@@ -28,7 +28,7 @@ from agv_mj.formats.signals import Schedule
 
 LIBRARY = "libagv_mj_analytic.so"
 ENV_VAR = "AGV_MJ_ANALYTIC"
-MAX_UNITS = 64  # AGV_MAX_UNITS in analytic.h
+from agv_mj.formats.vehicle import GRAVITY_MPS2, MAX_UNITS  # MAX_UNITS: AGV_MAX_UNITS in analytic.h
 NOUT = 7  # AGV_NOUT: slip, F_lat, F_long, F_z, omega, steer, current
 OK, NONFINITE, SINGULAR, BAD_MODEL = 0, 1, 2, 3
 _SIGNAL_KIND = {S.Constant: 1, S.Step: 2, S.Ramp: 3, S.Table: 4, S.Sine: 5}
@@ -40,7 +40,7 @@ _I = C.POINTER(C.c_int)
 class _Model(C.Structure):
     _fields_ = [
         *[(f, C.c_int) for f in ("n", "nsw", "k", "nfree", "dynamic", "law")],
-        *[(f, C.c_double) for f in ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "load_mh", "load_sprung")],
+        *[(f, C.c_double) for f in ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "load_mh", "load_sprung", "gravity")],
         *[(f, _I) for f in ("free_idx", "sw_idx", "is_driven", "is_ideal")],
         *[(f, _D) for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")],
         *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
@@ -146,7 +146,7 @@ class CompiledModel:
             n=a.n, nsw=a.nsw, k=a.k, nfree=len(a.free), dynamic=int(model.dynamic), law=0 if model.opt.regularisation == "compact" else 1,
             v_eps=model.opt.v_eps_mps, omega_eps=model.opt.omega_eps_radps,
             m_R=a.m_R, Sx=float(a.S_R[0]), Sy=float(a.S_R[1]), ms=a.ms, hs=a.hs, Cphi=a.Cphi, Lp=a.Lp,
-            load_mh=b.mass_kg * b.cg_height_m, load_sprung=b.sprung_mass_kg * 9.80665 * b.sprung_cg_above_roll_axis_m,
+            load_mh=b.mass_kg * b.cg_height_m, load_sprung=b.sprung_mass_kg * GRAVITY_MPS2 * b.sprung_cg_above_roll_axis_m, gravity=GRAVITY_MPS2,
             free_idx=i("free", a.free), sw_idx=i("sw", a.sw_idx), is_driven=i("drv", a.is_driven), is_ideal=i("ideal", a.is_ideal),
             **{f: d(f, getattr(a, f)) for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")},
             **{f: d(f, getattr(a, f)) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0")},

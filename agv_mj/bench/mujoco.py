@@ -72,7 +72,7 @@ def step_costs(spec, bare_sim: Simulator, plug_sim: Simulator, steps: int, round
     return {k: float(np.median(v)) for k, v in times.items()}
 
 
-def same_state_costs(spec, bare_sim: Simulator, plug_sim: Simulator, *, nstart: int = 100, nstep: int = 100, rounds: int = 7) -> dict:
+def same_state_costs(spec, bare_sim: Simulator, plug_sim: Simulator, *, nstart: int = 100, nstep: int = 100, rounds: int = 9) -> dict:
     """Median seconds per step of the bare model and the plugin model from the same states.
 
     A free-running bare model is not the plugin's vehicle: its wheels spin up

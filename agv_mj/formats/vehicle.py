@@ -20,6 +20,7 @@ import numpy as np
 from agv_mj.formats.declare import Tagged, Variants, decl, register_tagged
 from agv_mj.formats.signals import Schedule
 
+MAX_UNITS = 64  # AGV_MAX_UNITS of agv_mj/native/analytic.h
 GRAVITY_MPS2 = 9.81  # same value as MuJoCo's default gravity
 
 KINDS = ("driving", "steering", "driving_steering", "caster")
@@ -316,7 +317,7 @@ class VehicleSpec:
     )
     dof: int = decl(3, doc="Body degrees of freedom of the analytic model: 2 (u, r; v held at 0), 3 (u, v, r), 4 (u, v, p, r with sprung-mass roll).", ge=2, le=4)
     body: Body = decl(doc="Mass properties.")
-    units: tuple[Unit, ...] = decl(doc="The wheel units (`[[units]]`).", min_items=1)
+    units: tuple[Unit, ...] = decl(doc="The wheel units (`[[units]]`); at most 64, the compiled engine's limit.", min_items=1, max_items=MAX_UNITS)
     load: LoadModel = decl(LoadModel(), doc="Normal loads.")
     inputs: Schedule | None = decl(None, doc="Input schedule: motor currents and steering angles as functions of time.")
     source: str = decl("<memory>", doc="The file the spec was read from.", internal=True)

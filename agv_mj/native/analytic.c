@@ -14,7 +14,6 @@
 
 #include "wheel_law.h"
 
-#define GRAVITY 9.80665
 #define IX 0
 #define IY 1
 #define ITH 2
@@ -268,7 +267,7 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
   // The rigid part (velocity terms), roll.
   f[0] += m->m_R * r * v + r * r * m->Sx - m->ms * m->hs * r * p;
   f[1] += -m->m_R * r * u + r * r * m->Sy;
-  f[2] += m->ms * GRAVITY * m->hs * phi - m->Cphi * phi - m->Lp * p + m->ms * m->hs * r * u;
+  f[2] += m->ms * m->gravity * m->hs * phi - m->Cphi * phi - m->Lp * p + m->ms * m->hs * r * u;
   f[3] += -r * (m->Sx * u + m->Sy * v);
   if (!solve_free(m, M, f, a)) return AGV_SINGULAR;
   if (out) {

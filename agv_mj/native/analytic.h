@@ -25,6 +25,7 @@ typedef struct {
   double v_eps, omega_eps;
   double m_R, Sx, Sy, ms, hs, Cphi, Lp;  // rigid part, roll
   double load_mh, load_sprung;           // load transfer: m h_g, m_s g h_s
+  double gravity;                        // g [m/s^2], the spec's (agv_mj.formats.vehicle.GRAVITY_MPS2)
   const int* free_idx;                   // nfree columns of a that are free
   const int* sw_idx;                     // nsw units whose angle is a state
   const int* is_driven;
