@@ -38,3 +38,12 @@ target_link_libraries(agv_mj_analytic PRIVATE m)
 target_compile_options(agv_mj_analytic PRIVATE -O2 -Wall -Wextra -ffp-contract=off)
 
 install(TARGETS agv_mj_wheel_law agv_mj_analytic LIBRARY DESTINATION agv_mj/_native)
+# The mujoco version the plugin links: agv_mj.mujoco.plugin checks it before loading.
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/mujoco_version.txt" "${MUJOCO_VERSION}\n")
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/mujoco_version.txt" DESTINATION agv_mj/_native)
+# The shipped vehicles, cases, paths and sweeps as package data (agv_mj.formats.shipped).
+foreach(kind models compare paths sweeps)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${kind}")
+    install(DIRECTORY "${kind}/" DESTINATION "agv_mj/data/${kind}" FILES_MATCHING PATTERN "*.toml" PATTERN "*.md")
+  endif()
+endforeach()

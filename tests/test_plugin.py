@@ -239,20 +239,25 @@ def test_plugin_is_loaded_once():
     assert plugin.load() == first  # a second call loads nothing (re-registering is fatal in MuJoCo)
 
 
-def test_mjcf_with_plugin_loads_and_steps_like_the_simulator(tmp_path):
+@pytest.mark.parametrize("name,opts", [("concic2", {}), ("six_wheel_agv", {}), ("four_ds", {"base": "free", "load": "contact"})])
+def test_exported_scene_is_the_engine_model_bit_for_bit(tmp_path, name, opts):
+    """agv-mj mjcf writes the vehicle and scene.xml; loaded by plain MuJoCo they step exactly as the engine's in-memory model."""
     from agv_mj.cli import main
+    from agv_mj.formats.options import ModelOptions, MujocoOptions
 
-    out = tmp_path / "m.xml"
-    assert main(["mjcf", str(MODELS / "concic2.toml"), "-o", str(out)]) == 0
+    out = tmp_path / f"{name}.xml"
+    flags = [f"--{k}={v}" for k, v in opts.items()]
+    assert main(["mjcf", name, "-o", str(out), *flags]) == 0
     text = out.read_text()
-    assert "agv_mj.wheel_law" in text and "mj_loadPluginLibrary" in text
-    m = mujoco.MjModel.from_xml_path(str(out))  # the plugin is registered in this process
-    spec = load_spec(MODELS / "concic2.toml")
-    sim = Simulator(spec)
-    d1, d2 = mujoco.MjData(m), mujoco.MjData(sim.model)
-    for _ in range(200):
-        d1.ctrl[:] = d2.ctrl[:] = [1.6, 1.36]
+    assert "agv_mj.wheel_law" in text and 'class="agv_visual"' in text and 'class="agv_collision"' in text and '<key name="home"' in text
+    m = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))  # the plugin is registered in this process
+    sim = Simulator(load_spec(MODELS / f"{name}.toml"), options=MujocoOptions(**opts), model_options=ModelOptions(steering="servo"))
+    d1, d2 = mujoco.MjData(m), sim.initial_data()
+    mujoco.mj_resetDataKeyframe(m, d1, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home"))
+    mujoco.mj_forward(m, d1)
+    for _ in range(1000):
+        d1.ctrl[:] = d2.ctrl[:] = np.linspace(0.5, 1.5, m.nu)
         mujoco.mj_step(m, d1)
         mujoco.mj_step(sim.model, d2)
-    # MJCF rounds numbers to 6 significant digits, so the runs agree closely, not bitwise.
-    np.testing.assert_allclose(d1.qpos, d2.qpos, rtol=0, atol=1e-5)
+    assert np.array_equal(d1.qpos, d2.qpos) and np.array_equal(d1.qvel, d2.qvel)
+

@@ -7,9 +7,12 @@ from pathlib import Path
 EXIT_TOLERANCE = 1
 
 
+from agv_mj.cli.options import shipped
+
+
 def register(sub) -> None:
     c = sub.add_parser("compare", help="run a case on both engines; errors, checks, Rerun recording, plot")
-    c.add_argument("case", help="comparison case TOML (compare/*.toml)")
+    c.add_argument("case", type=shipped("compare"), help="comparison case TOML, or the name of a shipped case (agv-mj models)")
     c.add_argument("--save", metavar="OUT.rrd", help="write a Rerun recording (no viewer needed)")
     c.add_argument("--spawn", action="store_true", help="open a Rerun viewer and stream to it")
     c.add_argument("--connect", nargs="?", const="", metavar="URL", help="stream to a running Rerun viewer (default URL if none)")

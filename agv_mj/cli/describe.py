@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 
 
+from agv_mj.cli.options import shipped
+
+
 def register(sub) -> None:
     d = sub.add_parser("describe", help="unit table, DOF, N_var, N_R, ODE order, loads, kinematic class")
-    d.add_argument("file", help="vehicle TOML file")
+    d.add_argument("file", type=shipped("models"), help="vehicle TOML file, or the name of a shipped vehicle (agv-mj models)")
     d.add_argument("--json", action="store_true", help="print JSON instead of text")
     d.set_defaults(func=run)
     s = sub.add_parser("schema", help="print the JSON Schema of the vehicle file format")

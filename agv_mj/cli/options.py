@@ -68,3 +68,14 @@ def read_options(cls, args: argparse.Namespace, base=None):
     if ctx.problems:
         raise SpecError(ctx.problems)
     return obj
+
+
+def shipped(kind: str):
+    """An argparse ``type``: a path, or the name of a shipped file of ``kind`` (:mod:`agv_mj.formats.shipped`)."""
+    from agv_mj.formats.shipped import resolve
+
+    def convert(arg: str) -> str:
+        return resolve(arg, kind)
+
+    convert.__name__ = {"models": "vehicle", "compare": "case", "sweeps": "sweep", "paths": "path"}.get(kind, kind)
+    return convert

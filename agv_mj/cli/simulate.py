@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from agv_mj.cli.options import add_options, read_options
+from agv_mj.cli.options import add_options, read_options, shipped
 from agv_mj.cli.progress import ProgressBar
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions, RunOptions
 
 
 def register(sub) -> None:
     s = sub.add_parser("simulate", help="integrate a vehicle and write a trace")
-    s.add_argument("file", help="vehicle TOML file")
+    s.add_argument("file", type=shipped("models"), help="vehicle TOML file, or the name of a shipped vehicle (agv-mj models)")
     s.add_argument("--engine", default="analytic", choices=["analytic", "mujoco"], help="which engine (default: analytic)")
     s.add_argument("--inputs", help="inputs TOML file with an [inputs] table (default: the vehicle file's own)")
     s.add_argument("-o", "--output", required=True, help="trace file (.csv or .npz)")

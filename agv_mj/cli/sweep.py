@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 
+from agv_mj.cli.options import shipped
+
+
 def register(sub) -> None:
     w = sub.add_parser("sweep", help="run a grid of variants on both engines (mujoco.rollout, analytic batch)")
-    w.add_argument("sweep", help="sweep TOML ([sweep] model, duration_s; [grid] key = [values])")
+    w.add_argument("sweep", type=shipped("sweeps"), help="sweep TOML, or the name of a shipped sweep (agv-mj models)")
     w.add_argument("-o", "--output", required=True, help="results table (.csv)")
     w.add_argument("--engine", default="both", choices=["both", "analytic", "mujoco"], help="which engines (default: both)")
     w.add_argument("--threads", type=int, default=2, help="mujoco.rollout threads (default: 2)")

@@ -47,6 +47,12 @@ class Result:
     def ok(self) -> bool:
         return self.pose_ok and all(b.ok for b in self.budgets) and all(s.ok for s in self.bounds) and all(c.ok for c in self.checks)
 
+    def to_dict(self) -> dict:
+        """Every signal's budget and verdict, the claims, the timings: JSON-ready (as ``agv-mj compare --json``)."""
+        from agv_mj.compare.report import to_dict
+
+        return to_dict(self)
+
     def failures(self) -> list[str]:
         out = []
         for b in self.budgets + self.pose:

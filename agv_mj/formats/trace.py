@@ -52,6 +52,29 @@ class Trace:
     def names(self) -> list[str]:
         return list(self.columns)
 
+    def to_dict(self) -> dict:
+        """Column name -> list of floats (JSON-ready), with the engine and what produced the trace."""
+        return {"engine": self.engine, "meta": dict(self.meta), "columns": {k: np.asarray(v, dtype=float).tolist() for k, v in self.columns.items()}}
+
+    def to_pandas(self):
+        """A ``pandas.DataFrame``, one column per trace column, indexed by ``time_s`` (``pip install agv-mj[dataframe]``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Trace.to_pandas needs pandas: pip install 'agv-mj[dataframe]'") from None
+        df = pd.DataFrame({k: np.asarray(v) for k, v in self.columns.items()})
+        df.attrs.update({**{str(k): v for k, v in self.meta.items()}, "engine": self.engine})
+        return df.set_index("time_s")
+
+    def to_arrow(self):
+        """A ``pyarrow.Table`` with the engine and options as schema metadata (``pip install agv-mj[dataframe]``)."""
+        try:
+            import pyarrow as pa
+        except ImportError:
+            raise ImportError("Trace.to_arrow needs pyarrow: pip install 'agv-mj[dataframe]'") from None
+        meta = {**{str(k): str(v) for k, v in self.meta.items()}, "engine": self.engine}
+        return pa.table({k: np.asarray(v) for k, v in self.columns.items()}).replace_schema_metadata(meta)
+
     def write(self, path: str | Path) -> Path:
         """Write ``.csv`` or ``.npz`` (by suffix), atomically: a failed write leaves no file."""
         path = Path(path)

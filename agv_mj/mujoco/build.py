@@ -79,8 +79,32 @@ def resolved(vspec: VehicleSpec, options: MujocoOptions, model_options: ModelOpt
     return replace(options, timestep_s=stability.auto_step(rate, stability.EULER_LIMIT))
 
 
+# Default classes (MuJoCo Menagerie's convention): visual geoms in group 2, collision geoms in group 3.
+VISUAL, COLLISION = "agv_visual", "agv_collision"
+MATERIALS = {"agv_chassis": [0.2, 0.4, 0.8, 0.6], "agv_sprung": [0.9, 0.5, 0.2, 0.6], "agv_wheel": [0.1, 0.1, 0.1, 1.0], "agv_column": [0.3, 0.3, 0.3, 1.0]}
+
+
 def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
-    """The MjSpec of ``vspec`` (see module docstring for the layout)."""
+    """The MjSpec the engine runs: the vehicle (:func:`robot_spec`) on the floor of :func:`add_scene`."""
+    options = resolved(vspec, options, model)
+    s = robot_spec(vspec, options, model)
+    add_scene(s, options)
+    return s
+
+
+def add_scene(s: mujoco.MjSpec, options: MujocoOptions) -> None:
+    """The floor (condim 1: every in-plane force comes from the wheel law), its material and a light, after the vehicle."""
+    tex = s.add_texture(name="agv_grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                        rgb1=[0.85, 0.85, 0.85], rgb2=[0.7, 0.7, 0.7], width=512, height=512)
+    s.add_material(name="agv_floor", textures=["", tex.name], texrepeat=[2, 2], texuniform=True, reflectance=0.1)
+    s.worldbody.add_light(name="agv_sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    s.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=1, contype=1, conaffinity=0, material="agv_floor", solref=[options.contact_timeconst_s, 1.0]
+    )
+
+
+def robot_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
+    """The vehicle alone (no floor), in MuJoCo Menagerie's style: default classes, materials, sensors, a ``home`` keyframe."""
     options = resolved(vspec, options, model)
     arr = VehicleArrays(vspec, model)
     lay = arr.layout
@@ -93,7 +117,13 @@ def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), mod
     s.option.timestep = options.timestep_s
     s.option.integrator = _INTEGRATORS[options.integrator]
     free = options.base == "free"
-    s.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=1, contype=1, conaffinity=0, rgba=[0.8, 0.8, 0.8, 1], solref=[options.contact_timeconst_s, 1.0])
+    visual = s.add_default(VISUAL, s.default)
+    visual.geom.group, visual.geom.contype, visual.geom.conaffinity = 2, 0, 0
+    collision = s.add_default(COLLISION, s.default)
+    collision.geom.group, collision.geom.condim, collision.geom.contype = 3, 1, 0
+    collision.geom.rgba = [0, 0, 0, 0]
+    for name, rgba in MATERIALS.items():
+        s.add_material(name=name, rgba=rgba)
 
     chassis = s.worldbody.add_body(name="chassis", pos=[0, 0, 0])
     if free:
@@ -107,9 +137,7 @@ def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), mod
     chassis.mass = lay.chassis_mass_kg
     chassis.ipos = list(lay.chassis_com_m)
     chassis.inertia = list(lay.chassis_inertia_kgm2)
-    chassis.add_geom(
-        name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=list(lay.chassis_com_m), contype=0, conaffinity=0, rgba=[0.2, 0.4, 0.8, 0.6]
-    )
+    chassis.add_geom(name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=list(lay.chassis_com_m), default=visual, material="agv_chassis")
     if lay.sprung_mass_kg > 0:
         sp = chassis.add_body(name="sprung", pos=[0, 0, b.roll_axis_height_m])
         sp.add_joint(
@@ -122,12 +150,27 @@ def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), mod
         izz_s = lay.sprung_yaw_inertia_kgm2
         # MuJoCo's full inertia holds the tensor entry -sum(x z dm) = -I_xz.
         sp.fullinertia = [max(ix, 1e-9), ix + izz_s + 1e-9, izz_s + 1e-9, 0.0, -b.roll_yaw_product_kgm2, 0.0]
-        sp.add_geom(name="sprung_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.15, 0.1, 0.05], pos=[0, 0, b.sprung_cg_above_roll_axis_m], contype=0, conaffinity=0, rgba=[0.9, 0.5, 0.2, 0.6])
+        sp.add_geom(name="sprung_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.15, 0.1, 0.05], pos=[0, 0, b.sprung_cg_above_roll_axis_m], default=visual, material="agv_sprung")
 
     for i, u in enumerate(vspec.units):
-        _add_unit(s, chassis, u, i, arr, free, options.contact_timeconst_s)
+        _add_unit(s, chassis, u, i, arr, free, options.contact_timeconst_s, visual, collision)
     add_sensors(s, vspec, roll=lay.sprung_mass_kg > 0)
+    add_home(s, vspec)
     return s
+
+
+HOME = "home"
+
+
+def add_home(s: mujoco.MjSpec, vspec: VehicleSpec) -> None:
+    """The ``home`` keyframe: the model's reference pose with each free caster at its initial angle (the runs start from it)."""
+    m = s.copy().compile()
+    qpos = m.qpos0.copy()
+    for u in vspec.units:
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_steer")
+        if j >= 0 and u.kind == "caster":
+            qpos[m.jnt_qposadr[j]] = u.caster.initial_angle_rad
+    s.add_key(name=HOME, qpos=qpos.tolist(), time=0.0)
 
 
 def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
@@ -160,7 +203,7 @@ def _chassis_half_size(vspec) -> list[float]:
     return [max(0.05, (max(xs) - min(xs)) / 2), max(0.05, (max(ys) - min(ys)) / 2), 0.03]
 
 
-def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bool, timeconst: float) -> None:
+def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bool, timeconst: float, visual, collision) -> None:
     ub = arr.layout.units[i]
     R = u.radius_m
     if u.kind == "driving":
@@ -184,7 +227,7 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bo
         parent.add_site(name=f"{u.name}_A", pos=[0, 0, 0])
         centre = off
         if np.linalg.norm(off) > 1e-6:
-            parent.add_geom(name=f"{u.name}_column", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *off.tolist()], size=[0.008, 0, 0], contype=0, conaffinity=0, rgba=[0.3, 0.3, 0.3, 1])
+            parent.add_geom(name=f"{u.name}_column", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *off.tolist()], size=[0.008, 0, 0], default=visual, material="agv_column")
     wheel = parent.add_body(name=f"{u.name}_wheel", pos=list(map(float, centre)))
     wheel.explicitinertial = True
     wheel.mass = ub.wheel_mass_kg if ub.wheel_mass_kg > 0 else NEGLIGIBLE
@@ -197,14 +240,8 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bo
         spin.armature = mot.rotor_inertia_kgm2 * N * N
         spin.damping = [mot.viscous_damping_Nms_per_rad * N * N, 0, 0]
         spin.frictionloss = mot.static_friction_Nm * N
-    wheel.add_geom(
-        name=f"{u.name}_collision", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0], condim=1,
-        contype=0, conaffinity=1 if free else 0, group=3, rgba=[0, 0, 0, 0], solref=[timeconst, 1.0],
-    )
-    wheel.add_geom(
-        name=f"{u.name}_visual", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[R, 0.02, 0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0],
-        contype=0, conaffinity=0, rgba=[0.1, 0.1, 0.1, 1],
-    )
+    wheel.add_geom(name=f"{u.name}_collision", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0], default=collision, conaffinity=1 if free else 0, solref=[timeconst, 1.0])
+    wheel.add_geom(name=f"{u.name}_visual", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[R, 0.02, 0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], default=visual, material="agv_wheel")
     c = np.asarray(centre, dtype=float)
     parent.add_site(name=f"{u.name}_B", pos=c.tolist())
     parent.add_site(name=f"{u.name}_C", pos=(c - np.array([0, 0, R])).tolist())

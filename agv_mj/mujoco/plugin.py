@@ -62,8 +62,19 @@ def registered() -> bool:
         return False
 
 
+def built_for(path: Path) -> str | None:
+    """The mujoco version the library was built against (``mujoco_version.txt`` beside it), if recorded."""
+    f = path.parent / "mujoco_version.txt"
+    return f.read_text().strip() if f.exists() else None
+
+
 def load() -> Path | None:
-    """Load the library if the plugin is not registered yet; returns its path (None if it was already there)."""
+    """Load the library if the plugin is not registered yet; returns its path (None if it was already there).
+
+    The library links ``libmujoco.so.<version>`` of the mujoco it was built
+    with: another installed mujoco is refused with the fix, not left to the
+    dynamic loader.
+    """
     global _loaded
     if _loaded is not None or registered():
         return _loaded
@@ -73,6 +84,21 @@ def load() -> Path | None:
             f"the native wheel-law plugin {LIBRARY} is not built: reinstall agv-mj (pip install -e .) so its build backend compiles it, "
             f"or set {ENV_VAR} to the library; meanwhile --force-law python uses the Python callback"
         )
+    want = built_for(path)
+    if want is not None and want != mujoco.__version__:
+        raise EngineError(f"{path} was built for mujoco {want}, but mujoco {mujoco.__version__} is installed: install mujoco=={want}, or reinstall agv-mj to rebuild it")
     mujoco.mj_loadPluginLibrary(str(path))
     _loaded = path
     return path
+
+
+def register() -> None:
+    """The ``mujoco.plugins`` entry point: called by ``import mujoco`` (mujoco >= 4.0), so generated models open in any MuJoCo tool.
+
+    Quiet when the library is not built (an unbuilt source checkout); a
+    version mismatch raises, which mujoco reports as a warning.
+    """
+    path = library_path()
+    if path is None or not path.exists():
+        return
+    load()

@@ -21,7 +21,7 @@ from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import Trace
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.mujoco import plugin
-from agv_mj.mujoco.build import LAW_INSTANCE, add_wheel_law_plugin, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
+from agv_mj.mujoco.build import HOME, LAW_INSTANCE, add_wheel_law_plugin, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
 from agv_mj.mujoco.law import WheelLaw, installed, law_parameters
 from agv_mj.mujoco.runner import run_compiled, run_reference
 from agv_mj.vehicle.arrays import VehicleArrays
@@ -70,6 +70,7 @@ class Simulator:
         jnt = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, s)  # noqa: E731
         self.swivel_qpos = {u.name: m.jnt_qposadr[jnt(f"{u.name}_steer")] for i, u in enumerate(vspec.units) if u.kind == "caster" and arr.has_state[i]}
         self.voltage_units = tuple(voltage_units)
+        self.home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, HOME)
         self.sensor_columns = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, k): slice(m.sensor_adr[k], m.sensor_adr[k] + m.sensor_dim[k]) for k in range(m.nsensor)}
         full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self.plugin_offset = mujoco.mj_stateSize(m, full & (int(mujoco.mjtState.mjSTATE_PLUGIN) - 1))
@@ -80,9 +81,7 @@ class Simulator:
             d = mujoco.MjData(self.model)
         except ValueError as e:  # a plugin instance refused its configuration
             raise EngineError(f"{self.spec.source}: the MuJoCo model cannot be initialised: {e}") from None
-        for u in self.spec.units:
-            if u.name in self.swivel_qpos:
-                d.qpos[self.swivel_qpos[u.name]] = u.caster.initial_angle_rad
+        mujoco.mj_resetDataKeyframe(self.model, d, self.home)  # the casters at their initial angles
         mujoco.mj_forward(self.model, d)
         return d
 
