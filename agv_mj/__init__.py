@@ -24,6 +24,8 @@ __all__ = ["__version__", *_API, *_TYPES]
 def __getattr__(name: str):
     import importlib
 
+    if name == "compare":  # the subpackage itself, callable (see agv_mj/compare/__init__.py)
+        return importlib.import_module("agv_mj.compare")
     if name in _API:
         return getattr(importlib.import_module("agv_mj.api"), name)
     if name in _TYPES:
