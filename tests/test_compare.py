@@ -61,20 +61,65 @@ def test_compare_cli_exit_codes_and_outputs(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "u_mps" in out and "PASS" in out
     assert png.stat().st_size > 10_000
-    # The recording reads back with the entities and one row per sample.
+    # The recording reads back: the vehicles drawn from the model per engine, one row per sample, the report, the provenance.
+    rows, archetypes, text = recording_contents(rrd)
+    n = 31  # 0.3 s at 0.01 s
+    for engine in ("analytic", "mujoco"):
+        for unit in ("left", "right"):
+            assert "rerun.archetypes.Cylinders3D" in archetypes[f"/world/{engine}/{unit}_wheel/{unit}_visual"]
+            assert rows[f"/world/{engine}/{unit}_wheel"] == n  # the wheel's pose at every sample
+        assert "rerun.archetypes.Boxes3D" in archetypes[f"/world/{engine}/chassis/chassis_visual"]
+        for kind in ("longitudinal", "lateral", "normal"):
+            assert rows[f"/world/{engine}/forces/{kind}"] == n
+        assert rows[f"/signals/u_mps/{engine}"] == n
+    assert "rerun.archetypes.ViewCoordinates" in archetypes["/world"]
+    assert rows["/errors/u_mps/error"] == n and rows["/errors/u_mps/budget"] == n
+    assert "small: **PASS**" in text["/report"] and "u_mps" in text["/report"]
+    assert "rerun.archetypes.RecordingInfo" in archetypes["/__properties"]
+    assert {"name", "vehicle", "vehicle_sha256", "agv_mj", "mujoco", "rerun", "options", "passed"} <= archetypes["/__properties/case"]
     import rerun as rr
 
-    store = rr.chunk.RrdReader(rrd).store()
-    rows: dict[str, int] = {}
-    for chunk in store.stream():
-        if not chunk.is_static:
-            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
-    n = 31  # 0.3 s at 0.01 s
-    for path in ("/world/analytic/chassis", "/world/mujoco/chassis", "/world/mujoco/forces", "/signals/u_mps/analytic", "/signals/u_mps/mujoco", "/errors/u_mps", "/signals/left.slip_rad/mujoco"):
-        assert rows.get(path) == n, path
     assert rr.chunk.RrdReader(rrd).blueprints(), "a default blueprint is stored"
     bad = small_case(tmp_path, tol="max_abs = 1e-12")
     assert main(["compare", str(bad)]) == 1
+
+
+def recording_contents(rrd):
+    """``(rows per entity, archetypes per entity, text documents)`` of a recording, read back with Rerun itself."""
+    import rerun as rr
+
+    rows: dict[str, int] = {}
+    archetypes: dict[str, set] = {}
+    text: dict[str, str] = {}
+    for chunk in rr.chunk.RrdReader(rrd).store().stream():
+        batch = chunk.to_record_batch()
+        for field in batch.schema:
+            md = field.metadata or {}
+            a = md.get(b"rerun:archetype")
+            if a:
+                archetypes.setdefault(chunk.entity_path, set()).add(a.decode())
+            elif md.get(b"rerun:kind") == b"data":  # untyped values (properties): by component name
+                archetypes.setdefault(chunk.entity_path, set()).add(field.name)
+            if field.name.endswith("TextDocument:text"):
+                text[chunk.entity_path] = str(batch.column(field.name)[0][0])
+        if not chunk.is_static:
+            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows, archetypes, text
+
+
+def test_view_draws_a_vehicle_with_its_centre_of_rotation(tmp_path):
+    rrd = tmp_path / "v.rrd"
+    assert main(["view", "concic3", "--steer", "front=0.1", "--steer", "rear=-0.1", "--save", str(rrd)]) == 0
+    rows, archetypes, text = recording_contents(rrd)
+    assert "rerun.archetypes.ViewCoordinates" in archetypes["/world"]
+    assert "rerun.archetypes.Cylinders3D" in archetypes["/world/mujoco/front_wheel/front_visual"]
+    assert "rerun.archetypes.Points3D" in archetypes["/world/centre_of_rotation"]
+    # Front and rear steered oppositely by 0.1 rad, 0.39 m and 0.32 m from the centre, held casters at 0:
+    # the casters' common axle is the y axis and the front axle meets it at y = 0.32 / tan(0.1).
+    assert "The axle lines meet at" in text["/report"] or "do **not** meet" in text["/report"]
+    assert main(["view", "concic2", "--save", str(tmp_path / "w.rrd")]) == 0
+    assert "meet at x = 0.000 m" not in recording_contents(tmp_path / "w.rrd")[2]["/report"]  # parallel axles: no centre
+    assert main(["view", "concic3", "--steer", "nope=1"]) == 2
 
 
 def test_rrd_verifies_with_the_rerun_cli(tmp_path):

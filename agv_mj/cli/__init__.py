@@ -17,7 +17,7 @@ from agv_mj.errors import EngineError, SpecError
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
-COMMANDS = ("models", "describe", "simulate", "mjcf", "compare", "init_case", "figures", "sweep", "import_urdf", "bench")
+COMMANDS = ("models", "describe", "simulate", "mjcf", "compare", "init_case", "view", "figures", "sweep", "import_urdf", "bench")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -38,12 +38,12 @@ def run(args) -> int:
     result = compare(case)
     print(format_report(result))
     if args.save:
-        from agv_mj.compare import rerun_log
+        from agv_mj.view import comparison as rerun_log
 
         atomic_write(args.save, lambda tmp: rerun_log.write_recording(result, tmp))
         print(f"wrote {args.save}")
     if args.spawn or args.connect is not None:
-        from agv_mj.compare import rerun_log
+        from agv_mj.view import comparison as rerun_log
 
         rerun_log.stream_recording(result, spawn=args.spawn, connect=args.connect)
     if args.plot:

@@ -35,15 +35,18 @@ class Trace:
     units: tuple[str, ...]
     engine: str = "analytic"
     meta: dict = field(default_factory=dict, compare=False)  # what produced it: the engine's step and options
+    # The engine's own configuration at the samples, for drawing (not written to files):
+    # MuJoCo's ``qpos`` (k, nq) and the ideally steered forks' angles (k, n_ideal).
+    states: dict | None = field(default=None, compare=False)
 
     @classmethod
-    def from_arrays(cls, t, body: dict, per_unit: dict, units, engine: str, meta: dict | None = None) -> "Trace":
+    def from_arrays(cls, t, body: dict, per_unit: dict, units, engine: str, meta: dict | None = None, states: dict | None = None) -> "Trace":
         """A trace from body columns (``(k,)`` each) and per-unit columns (``(k, n)`` each, unit order)."""
         cols = {"time_s": t, **{c: body[c] for c in BODY_COLUMNS[1:]}}
         for i, name in enumerate(units):
             for c in UNIT_COLUMNS:
                 cols[f"{name}.{c}"] = per_unit[c][:, i]
-        return cls(cols, tuple(units), engine, dict(meta or {}))
+        return cls(cols, tuple(units), engine, dict(meta or {}), states)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]

@@ -50,7 +50,7 @@ def _unwrapped(a: np.ndarray) -> np.ndarray:
     return np.unwrap(a, axis=0)
 
 
-def trace_from_sensors(sim, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray) -> Trace:
+def trace_from_sensors(sim, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray, states: dict | None = None) -> Trace:
     """The trace from the sensor rows ``sens`` (``(k, nsensordata)``), controls ``(k, nu)`` and loads ``(k, n)`` at the output times ``t``."""
     col = sim.sensor_columns
     g = lambda name: sens[:, col[name]]  # noqa: E731
@@ -87,7 +87,7 @@ def trace_from_sensors(sim, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray,
         "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))), "current_A": sim.currents(ctrl, spin),
     }
     body["yaw_rad"] = _unwrapped(body["yaw_rad"])
-    return Trace.from_arrays(t, body, per, names, "mujoco", sim.meta)
+    return Trace.from_arrays(t, body, per, names, "mujoco", sim.meta, states)
 
 
 def _samples(sim, duration_s: float, output_dt_s: float):
@@ -129,6 +129,7 @@ def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01,
     mujoco.mj_getState(m, d, state, full)
     sens = np.zeros((n_out + 1, m.nsensordata))
     F_z = np.zeros((n_out + 1, sim.law.n))
+    qpos = np.zeros((n_out + 1, m.nq))
     done = 0
     ctrl = np.ascontiguousarray(ctrl)
     spec_ctrl = int(mujoco.mjtState.mjSTATE_CTRL)
@@ -141,22 +142,24 @@ def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01,
             # Shapes are exact here, so the wrapper's checks are skipped: they cost more than a short chunk.
             pool.rollout([m], [d], state[None].copy(), ctrl[None, k0:k1], skip_checks=True, nstep=k1 - k0, control_spec=spec_ctrl,
                          initial_warmstart=d.qacc_warmstart[None].copy(), state=st, sensordata=sd)
-            state = _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z)
+            state = _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z, qpos)
             if progress is not None and k1 // (50 * per_out) > done:
                 done = k1 // (50 * per_out)
                 progress(k1 / K)
     # The last sample: the final state with the controls of that time.
     F_z[n_out] = state_plugin(sim, state)
+    qpos[n_out] = state[1 : 1 + m.nq]
     d.ctrl[:] = ctrl[K]
     sim.set_ideal(m, ideal[K])
     mujoco.mj_forward(m, d)
     sens[n_out] = d.sensordata
     if progress is not None:
         progress(1.0)
-    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt)
+    states = {"qpos": qpos, "ideal": ideal[::per_out].copy()}
+    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt, states)
 
 
-def _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z) -> np.ndarray:
+def _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z, qpos) -> np.ndarray:
     """Check a chunk's warnings, keep its output steps' sensors and loads; returns the state at its end."""
     check_warnings(d, k1 * dt)
         # Output steps inside the chunk: their sensors, and the loads the plugin held before them.
@@ -165,7 +168,9 @@ def _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z) -> np.
     if len(ks):
         sens[ks // per_out] = sd[0, ks - k0]
         before = np.where(ks > k0, ks - k0 - 1, -1)
-        F_z[ks // per_out] = np.where((before >= 0)[:, None], st[0, np.maximum(before, 0)][:, sim.plugin_offset + sim.plugin_state], state_plugin(sim, state))
+        rows = np.where((before >= 0)[:, None], st[0, np.maximum(before, 0)], state[None])  # the states at the output steps
+        F_z[ks // per_out] = rows[:, sim.plugin_offset + sim.plugin_state]
+        qpos[ks // per_out] = rows[:, 1 : 1 + sim.model.nq]
     return st[0, -1].copy()  # the buffer is reused by the next chunk
 
 
@@ -183,6 +188,7 @@ def run_reference(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01
     d = sim.initial_data()
     sens = np.zeros((n_out + 1, m.nsensordata))
     F_z = np.zeros((n_out + 1, sim.law.n))
+    qpos = np.zeros((n_out + 1, m.nq))
 
     def sample(j: int) -> None:
         d.ctrl[:] = ctrl[j * per_out]
@@ -190,6 +196,7 @@ def run_reference(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01
         mujoco.mj_forward(m, d)
         sens[j] = d.sensordata
         F_z[j] = sim.loads(d)
+        qpos[j] = d.qpos
 
     with sim.stepping():
         sim.law.F_z = sim.law.F_static.copy()
@@ -203,4 +210,5 @@ def run_reference(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01
             sample(j)
             if progress is not None and (j % 50 == 0 or j == n_out):
                 progress(j / n_out)
-    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt)
+    states = {"qpos": qpos, "ideal": ideal[::per_out].copy()}
+    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt, states)
