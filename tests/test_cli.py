@@ -59,7 +59,7 @@ def test_bad_file_one_line_per_problem_no_traceback(tmp_path):
     assert "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert all(line.startswith(f"error: {bad}: ") for line in lines)
-    assert any("radius_m = -0.075" in line and "must be > 0" in line for line in lines)
+    assert any("radius_m = -0.075" in line and "must be >= 0.001" in line for line in lines)
     assert any("mas_kg" in line and "did you mean 'mass_kg'" in line for line in lines)
     # Nothing was written next to the input or in the working directory.
     assert sorted(os.listdir(tmp_path)) == before

@@ -130,8 +130,8 @@ def test_field_of_another_kind_is_unknown():
 @pytest.mark.parametrize(
     "path,value,expect",
     [
-        (("units", 0, "radius_m"), -0.1, "must be > 0"),
-        (("units", 0, "radius_m"), 0.0, "must be > 0"),
+        (("units", 0, "radius_m"), -0.1, "must be >= 0.001 and <= 10"),
+        (("units", 0, "radius_m"), 0.0, "must be >= 0.001 and <= 10"),
         (("units", 1, "mass_kg"), 0, "must be > 0"),
         (("body", "yaw_inertia_kgm2"), -1.0, "must be > 0"),
         (("units", 0, "motor", "gear_ratio"), 0.0, "must be > 0"),

@@ -7,7 +7,8 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
-from agv_mj.formats.options import AnalyticOptions, ModelOptions
+from agv_mj.errors import EngineError
+from agv_mj.formats.options import AnalyticOptions, ModelOptions, run_problems
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import UNIT_COLUMNS, Trace
 from agv_mj.formats.vehicle import VehicleSpec
@@ -69,6 +70,9 @@ def simulate(
     schedule, duration_s = run_inputs(spec, schedule, duration_s)
     model = Model(spec, options=model_options)
     options = resolved(model, options)
+    problems = run_problems(duration_s, output_dt_s, options.dt_s if options.method == "rk4" else None)
+    if problems:
+        raise EngineError("; ".join(problems))
     inputs = InputArrays(model, [schedule])  # checks the inputs' names against the model
     if options.engine == "compiled":
         return compiled_run(model, schedule, duration_s, options, output_dt_s, progress)

@@ -16,8 +16,16 @@ from agv_mj.errors import EngineError, SpecError
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+EXIT_INTERNAL = 3
 
 COMMANDS = ("models", "describe", "simulate", "mjcf", "compare", "init_case", "view", "figures", "sweep", "import_urdf", "bench")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line (what and where to look), exit 2, like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"error: command line: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from agv_mj.version import __version__
 
-    p = argparse.ArgumentParser(prog="agv-mj", description="Thesis AGV dynamics, analytic and in MuJoCo.")
+    p = Parser(prog="agv-mj", description="Thesis AGV dynamics, analytic and in MuJoCo.")
     p.add_argument("--version", action="version", version=f"agv-mj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
@@ -52,11 +60,19 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted: nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except MemoryError:
+        print("error: out of memory: shorten the run, lengthen output_dt_s, or run fewer variants at once", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except BrokenPipeError:
         # The reader went away (agv-mj ... | head): stop quietly, without Python's "Exception ignored" at exit.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except Exception as e:  # a bug: one line for the user, the traceback on request
+        if os.environ.get("AGV_MJ_DEBUG"):
+            raise
+        print(f"error: internal error, a bug in agv-mj ({type(e).__name__}: {e}); please report it with the command (AGV_MJ_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -27,15 +27,18 @@ def run(args) -> int:
     import os
     from pathlib import Path
 
+    from agv_mj.errors import Problem
     from agv_mj.formats.files import check_output, require_outputs, write_text
     from agv_mj.mujoco.export import SCENE, mjcf_files
     from agv_mj.vehicle.load import load_spec
 
     out = Path(args.output)
     scene = Path(args.scene) if args.scene else out.parent / SCENE
+    same = [Problem("command line", "--scene", str(scene), "is the vehicle's own file (-o); give the scene another name")] if scene.resolve() == out.resolve() else []
     require_outputs(
         check_output(args.output, flag="-o", suffixes=(".xml",), inputs=[args.file]),
         check_output(scene, flag="--scene", suffixes=(".xml",), inputs=[args.file, args.output]),
+        same,
     )
     files = mjcf_files(load_spec(args.file), read_options(MujocoOptions, args), force_law=args.law, model_options=read_options(ModelOptions, args, base=EXPORT_MODEL))
     (robot_name, robot), scene_text = next((k, v) for k, v in files.items() if k != SCENE), files[SCENE]

@@ -21,24 +21,41 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from agv_mj.errors import SpecError
     from agv_mj.formats.files import check_output, require_outputs
     from agv_mj.formats.trace import SUFFIXES
     from agv_mj.vehicle.load import load_inputs, load_spec
 
     require_outputs(check_output(args.output, flag="-o", suffixes=SUFFIXES, inputs=[args.file, args.inputs]))
-    run_opts = read_options(RunOptions, args)
-    model_opts = read_options(ModelOptions, args)
+    # Every flag is checked, also the other engine's: a bad value is an error, not ignored.
+    problems = []
+    opts = {}
+    for cls in (RunOptions, ModelOptions, AnalyticOptions, MujocoOptions):
+        try:
+            opts[cls] = read_options(cls, args)
+        except SpecError as e:
+            problems += e.problems
+    if problems:
+        raise SpecError(problems)
+    run_opts, model_opts = opts[RunOptions], opts[ModelOptions]
     spec = load_spec(args.file)
     schedule = load_inputs(args.inputs, spec) if args.inputs else None
     bar = ProgressBar(f"{spec.name} ({args.engine})")
     if args.engine == "analytic":
         from agv_mj.analytic.run import simulate
 
-        trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=read_options(AnalyticOptions, args), model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
+        trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=opts[AnalyticOptions], model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
     else:
+        import sys
+
+        from agv_mj.mujoco.build import resolved
         from agv_mj.mujoco.simulator import simulate
 
-        trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=read_options(MujocoOptions, args), model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
+        mj_opts = opts[MujocoOptions]
+        if mj_opts.timestep_s is None:
+            step = resolved(spec, mj_opts, model_opts).timestep_s
+            print(f"note: MuJoCo time step {step * 1e3:g} ms, the longest of 0.5 ms, 0.25 ms, ... within the model's stability limit (--timestep to set it)", file=sys.stderr)
+        trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=mj_opts, model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
     trace.write(args.output)
     print(f"wrote {args.output}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
     return 0

@@ -73,7 +73,12 @@ def load_case(path: str | Path) -> Case:
                 problems.append(Problem(file, f"checks[{i}].signals", sname, "names no variant", choices=tuple(cf.variants) or ("(none)",), hint=did_you_mean(variant, cf.variants)))
             elif column not in columns:
                 problems.append(Problem(file, f"checks[{i}].signals", sname, "is not a trace column", hint=did_you_mean(column, columns)))
+    duration = cf.case.duration_s or (schedule.duration_s if schedule is not None else None)
+    for i, c in enumerate(cf.checks):
+        if duration is not None and c.t_start_s >= duration:
+            problems.append(Problem(file, f"checks[{i}].t_start_s", c.t_start_s, f"must be below the run's duration_s = {duration:g}: the window would be empty"))
+        if duration is not None and c.t_end_s is not None and c.t_end_s > duration + 1e-9:
+            problems.append(Problem(file, f"checks[{i}].t_end_s", c.t_end_s, f"must be at most the run's duration_s = {duration:g}"))
     if problems:
         raise SpecError(problems)
-    duration = cf.case.duration_s or schedule.duration_s
     return Case(file=cf, path=path, spec=spec, schedule=schedule, duration_s=duration)

@@ -8,6 +8,7 @@ tables in ``docs/`` are derived from these declarations.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -21,10 +22,10 @@ class ModelOptions:
     """Physics options shared by both engines (``[model]`` in a case file)."""
 
     v_eps_mps: float = decl(
-        V_EPS_MPS, gt=0, cli="--v-eps",
+        V_EPS_MPS, ge=1e-6, le=1.0, cli="--v-eps",
         doc="Low-speed regularisation of the slip angle and of the Coulomb laws (docs/model.md, Low-speed regularisation).",
     )
-    omega_eps_radps: float = decl(0.5, gt=0, cli="--omega-eps", doc="Regularisation of motor static friction at the motor shaft (analytic engine).")
+    omega_eps_radps: float = decl(0.5, ge=1e-6, le=100.0, cli="--omega-eps", doc="Regularisation of motor static friction at the motor shaft (analytic engine).")
     regularisation: Literal["compact", "smooth"] = decl(
         "compact", cli="--regularisation",
         doc="compact: the thesis's law exactly wherever |v| >= v_eps, a C1 blend below it (no bias at working speeds); "
@@ -49,10 +50,10 @@ class AnalyticOptions:
     )
     method: Literal["rk4", "rk45"] = decl("rk4", cli="--method", doc="Integrator: classical RK4 at a fixed step, or adaptive Dormand-Prince 5(4).")
     dt_s: float | None = decl(
-        None, gt=0, cli="--dt", doc="RK4 step (first trial step for rk45); default: the longest of 0.5 ms, 0.25 ms, ... within the step's stability limit."
+        None, ge=1e-7, le=0.1, cli="--dt", doc="RK4 step (first trial step for rk45); default: the longest of 0.5 ms, 0.25 ms, ... within the step's stability limit."
     )
-    rtol: float = decl(1e-6, gt=0, cli="--rtol", doc="rk45: relative error per step and state component.")
-    atol: float = decl(1e-8, gt=0, cli="--atol", doc="rk45: absolute error per step and state component.")
+    rtol: float = decl(1e-6, ge=1e-14, le=0.1, cli="--rtol", doc="rk45: relative error per step and state component.")
+    atol: float = decl(1e-8, ge=1e-16, le=1.0, cli="--atol", doc="rk45: absolute error per step and state component.")
     check_step: bool = decl(True, doc="Refuse an RK4 step beyond the stability limit of the low-speed tyre damping.")
 
 
@@ -65,9 +66,9 @@ class MujocoOptions:
         "prescribed", cli="--load", doc="Normal loads: the spec's load model (as the analytic engine) or MuJoCo's contact forces (needs base = free)."
     )
     timestep_s: float | None = decl(
-        None, gt=0, cli="--timestep", doc="MuJoCo time step; default: the longest of 0.5 ms, 0.25 ms, ... within the step's stability limit."
+        None, ge=1e-7, le=0.1, cli="--timestep", doc="MuJoCo time step; default: the longest of 0.5 ms, 0.25 ms, ... within the step's stability limit."
     )
-    tau_slip_s: float | None = decl(None, gt=0, cli="--tau-slip", doc="Slip time constant of the longitudinal law (default 2 time steps).")
+    tau_slip_s: float | None = decl(None, ge=1e-7, le=1.0, cli="--tau-slip", doc="Slip time constant of the longitudinal law (default 2 time steps).")
     contact_timeconst_s: float = decl(0.004, gt=0, doc="solref time constant of the wheel-floor contact (free base).")
     integrator: Literal["euler", "implicitfast", "rk4"] = decl("implicitfast", cli="--integrator", doc="MuJoCo integrator.")
     force_law: Literal["plugin", "python"] = decl("plugin", cli="--force-law", doc="Wheel law: the native plugin, or the Python reference callback.")
@@ -86,5 +87,33 @@ class MujocoOptions:
 class RunOptions:
     """Length and sampling of a run."""
 
-    duration_s: float | None = decl(None, gt=0, cli="--duration", doc="Run length (default: the schedule's duration_s).")
-    output_dt_s: float = decl(0.01, gt=0, cli="--output-dt", doc="Sampling interval of the trace.")
+    duration_s: float | None = decl(None, gt=0, le=1e6, cli="--duration", doc="Run length (default: the schedule's duration_s).")
+    output_dt_s: float = decl(0.01, ge=1e-5, le=10.0, cli="--output-dt", doc="Sampling interval of the trace.")
+
+
+MAX_SAMPLES = 1_000_000  # trace rows of one run: about 60 columns x 8 bytes each
+MAX_STEPS = 20_000_000  # integration steps of one run (the controls of a MuJoCo run are one array)
+
+
+def run_problems(duration_s: float, output_dt_s: float, step_s: float | None = None, *, step_divides: bool = False) -> list[str]:
+    """What is wrong with a run of ``duration_s`` sampled every ``output_dt_s`` at ``step_s`` (empty: fine).
+
+    ``step_divides``: the engine samples on its step grid, so the step must divide the output interval (MuJoCo).
+    """
+    out = []
+    if not output_dt_s <= duration_s:
+        out.append(f"duration_s = {duration_s:g} is shorter than output_dt_s = {output_dt_s:g}: the trace would have one row; give a duration of at least one output interval")
+        return out
+    k = duration_s / output_dt_s
+    if abs(k - round(k)) > 1e-6 * max(1.0, k):
+        lo, hi = math.floor(k) * output_dt_s, math.ceil(k) * output_dt_s
+        out.append(f"duration_s = {duration_s:g} is not a multiple of output_dt_s = {output_dt_s:g}: give {lo:.10g} or {hi:.10g}")
+    if k > MAX_SAMPLES:
+        out.append(f"duration_s = {duration_s:g} at output_dt_s = {output_dt_s:g} gives {k:.3g} samples; at most {MAX_SAMPLES:g} fit in memory: lengthen output_dt_s or split the run")
+    if step_s is not None and duration_s / step_s > MAX_STEPS:
+        out.append(f"duration_s = {duration_s:g} at a step of {step_s:g} s is {duration_s / step_s:.3g} steps; at most {MAX_STEPS:g}: shorten the run or lengthen the step")
+    if step_s is not None and step_divides:
+        r = output_dt_s / step_s
+        if abs(r - round(r)) > 1e-6 * max(1.0, r) or step_s > output_dt_s:
+            out.append(f"the time step {step_s:g} s must divide output_dt_s = {output_dt_s:g} (the trace is sampled on the step grid)")
+    return out

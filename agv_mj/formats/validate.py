@@ -56,6 +56,9 @@ def _float_or_inf(x) -> float:
         return math.inf
 
 
+MAGNITUDE_LIMIT = 1e9  # every number of every file: beyond it products overflow or lose all precision
+
+
 def _number(v, d: Decl, path, ctx, integer=False):
     if integer:
         if not isinstance(v, int) or isinstance(v, bool):
@@ -70,6 +73,8 @@ def _number(v, d: Decl, path, ctx, integer=False):
             return ctx.add(path, v, "must be a finite number (it is beyond the range of a double)")
     if not math.isfinite(x):
         return ctx.add(path, v, "must be a finite number")
+    if abs(x) > MAGNITUDE_LIMIT:
+        return ctx.add(path, v, f"is beyond the magnitudes agv-mj computes with: |value| <= {MAGNITUDE_LIMIT:g}")
     bad = (d.gt is not None and not x > d.gt) or (d.ge is not None and not x >= d.ge) or (d.lt is not None and not x < d.lt) or (d.le is not None and not x <= d.le)
     if bad:
         return ctx.add(path, v, f"must be {d.bounds_text()}")

@@ -221,7 +221,7 @@ class Unit:
     kind: Literal["driving", "steering", "driving_steering", "caster"] = decl(doc="What the unit is.")
     name: str = decl(doc="Unique unit name (used in inputs, traces and load shares).")
     position_m: tuple[float, float] = decl(doc="(x, y) of joint A in the body frame (joint B, the wheel centre, for a driving unit).")
-    radius_m: float = decl(doc="R: wheel radius.", gt=0)
+    radius_m: float = decl(doc="R: wheel radius (1 mm to 10 m).", ge=1e-3, le=10.0)
     mass_kg: float = decl(doc="Mass of the whole unit (wheel, fork, motor).", gt=0)
     spin_inertia_kgm2: float = decl(doc="I_B: wheel inertia about its spin axle.", gt=0)
     rolling_resistance: RollingResistance = decl(doc="Rolling resistance law.")

@@ -19,6 +19,8 @@ stops the run with an error that names the time and the quantity.
 
 from __future__ import annotations
 
+import contextlib
+
 import mujoco
 import numpy as np
 from mujoco import rollout
@@ -36,6 +38,37 @@ WARNINGS = {
     mujoco.mjtWarning.mjWARN_CONTACTFULL: ("the contact buffer overflowed", "a model error: report it"),
     mujoco.mjtWarning.mjWARN_CNSTRFULL: ("the constraint buffer overflowed", "a model error: report it"),
 }
+
+
+@contextlib.contextmanager
+def captured_warnings():
+    """MuJoCo's warnings collected into a list while the block runs, instead of printed and appended to
+    ``MUJOCO_LOG.TXT`` in the working directory (MuJoCo's default); the previous handler is restored."""
+    caught: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(caught.append)
+    try:
+        yield caught
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def check_joint_ranges(sim, qpos: np.ndarray, t: np.ndarray, tol_rad: float = 0.02) -> None:
+    """Refuse a run in which a limited joint (a servo-steered unit's column) went beyond its range by more than ``tol_rad``."""
+    m = sim.model
+    for j in range(m.njnt):
+        if not m.jnt_limited[j] or m.jnt_type[j] not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            continue
+        lo, hi = m.jnt_range[j]
+        q = qpos[:, m.jnt_qposadr[j]]
+        over = np.maximum(lo - q, q - hi)
+        k = int(np.argmax(over))
+        if over[k] > tol_rad:
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+            raise EngineError(
+                f"MuJoCo's joint {name} reached {q[k]:.4g} at t = {t[k]:.4g} s, beyond its range [{lo:.4g}, {hi:.4g}]: "
+                "the steering servo is too stiff for this step (shorten timestep_s) or the command leaves the range"
+            )
 
 
 def check_warnings(d: mujoco.MjData, t: float) -> None:
@@ -156,7 +189,9 @@ def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01,
     if progress is not None:
         progress(1.0)
     states = {"qpos": qpos, "ideal": ideal[::per_out].copy()}
-    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt, states)
+    t_out = np.arange(n_out + 1) * per_out * dt
+    check_joint_ranges(sim, qpos, t_out)
+    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, t_out, states)
 
 
 def _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z, qpos) -> np.ndarray:
@@ -211,4 +246,6 @@ def run_reference(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01
             if progress is not None and (j % 50 == 0 or j == n_out):
                 progress(j / n_out)
     states = {"qpos": qpos, "ideal": ideal[::per_out].copy()}
-    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, np.arange(n_out + 1) * per_out * dt, states)
+    t_out = np.arange(n_out + 1) * per_out * dt
+    check_joint_ranges(sim, qpos, t_out)
+    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, t_out, states)

@@ -16,14 +16,14 @@ import numpy as np
 
 from agv_mj.errors import EngineError
 from agv_mj.formats.validate import revalidate
-from agv_mj.formats.options import ModelOptions, MujocoOptions
+from agv_mj.formats.options import ModelOptions, MujocoOptions, run_problems
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import Trace
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.mujoco import plugin
 from agv_mj.mujoco.build import HOME, LAW_INSTANCE, add_wheel_law_plugin, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
 from agv_mj.mujoco.law import WheelLaw, installed, law_parameters
-from agv_mj.mujoco.runner import run_compiled, run_reference
+from agv_mj.mujoco.runner import captured_warnings, run_compiled, run_reference
 from agv_mj.vehicle.arrays import VehicleArrays
 from agv_mj.vehicle.load import run_inputs
 from agv_mj.vehicle.mass import wheel_offset_3d
@@ -134,10 +134,15 @@ class Simulator:
             self.law.update_loads(d)
 
     def run(self, schedule: Schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None, reference: bool = False) -> Trace:
-        """Step from rest for ``duration_s``: in compiled chunks (the plugin law), else (or ``reference``) one step at a time."""
-        if self.force_law == "plugin" and not reference:
-            return run_compiled(self, schedule, duration_s, output_dt_s=output_dt_s, progress=progress)
-        return run_reference(self, schedule, duration_s, output_dt_s=output_dt_s, progress=progress)
+        """Step from rest for ``duration_s``: in compiled chunks (the plugin law), else (or ``reference``) one step at a time.
+
+        MuJoCo's warnings are caught (not written to ``MUJOCO_LOG.TXT``); one
+        that makes the run meaningless stops it with an error.
+        """
+        with captured_warnings():
+            if self.force_law == "plugin" and not reference:
+                return run_compiled(self, schedule, duration_s, output_dt_s=output_dt_s, progress=progress)
+            return run_reference(self, schedule, duration_s, output_dt_s=output_dt_s, progress=progress)
 
 
 def simulate(
@@ -157,5 +162,9 @@ def simulate(
         for n in getattr(schedule, group):
             if n not in names:
                 raise EngineError(f"inputs.{group}.{n}: no unit of that name; units: {', '.join(sorted(names))}")
+    step = resolved(vspec, options, model_options).timestep_s
+    problems = run_problems(duration_s, output_dt_s, step, step_divides=True)
+    if problems:
+        raise EngineError("; ".join(problems))
     sim = Simulator(vspec, options=options, model_options=model_options, voltage_units=tuple(schedule.voltage_V))
     return sim.run(schedule, duration_s, output_dt_s=output_dt_s, progress=progress)

@@ -483,8 +483,9 @@ int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* 
     const double t0 = (double)(j - 1) * o->output_dt, t_end = (double)j * o->output_dt;
     if (o->method == AGV_RK4) {
       // Steps of dt on the grid t0 + k (t_end - t0) / steps, split where an input jumps inside.
-      int steps = (int)floor(o->output_dt / o->dt + 0.5);
-      if (steps < 1) steps = 1;
+      const double nsteps = floor(o->output_dt / o->dt + 0.5);
+      if (!(nsteps <= 1e9)) return AGV_BAD_MODEL;  // the caller limits runs to far fewer steps
+      int steps = nsteps < 1 ? 1 : (int)nsteps;
       int kk = 0, ji = 0;
       double t = t0;
       while (t < t_end) {
