@@ -100,18 +100,17 @@ def test_husky_skid_steer():
     assert not k["campion_type"] and "slip" in k["icr"]
 
 
-def test_husky_pybullet_unexpanded_optenv_names_the_line():
-    with pytest.raises(SpecError) as e:
-        imp("husky_pybullet/husky.urdf")
-    text = str(e.value)
-    assert "line 97" in text and "'rpy'" in text and "$(optenv" in text
+def test_husky_pybullet_optenv_is_expanded_with_its_defaults():
+    # MANIFEST.md: line 97 holds $(optenv HUSKY_IMU_RPY 0 -1.5708 3.1416), never expanded upstream.
+    r = imp("husky_pybullet/husky.urdf")
+    assert any("expanded with xacro" in a for a in r.assumptions)
+    assert len(units(r.doc, "driving")) == 4
 
 
-def test_turtlebot3_namespaced_xacro_is_refused():
-    with pytest.raises(SpecError) as e:
-        imp("turtlebot3_burger/turtlebot3_burger_main_namespaced.urdf")
-    text = str(e.value)
-    assert "xacro" in text and "line " in text
+def test_turtlebot3_namespaced_xacro_expands_to_plain_names():
+    r = imp("turtlebot3_burger/turtlebot3_burger_main_namespaced.urdf")
+    assert {u["name"] for u in units(r.doc, "driving")} == {"wheel_left_joint", "wheel_right_joint"}
+    assert track(units(r.doc, "driving")) == pytest.approx(0.160, abs=1e-3)
 
 
 def test_racecar_front_steering():
@@ -176,8 +175,8 @@ def test_cli_import_writes_a_valid_file_and_nothing_on_error(tmp_path, capsys):
     assert len(spec.units) == 3
     bad = tmp_path / "bad.toml"
     before = sorted(os.listdir(tmp_path))
-    assert main(["import-urdf", str(DATA / "husky_pybullet/husky.urdf"), "-o", str(bad)]) == 2
-    assert "line 97" in capsys.readouterr().err
+    assert main(["import-urdf", str(DATA / "stretch/stretch_description_SE3_eoa_wrist_dw3_tool_nil.urdf"), "-o", str(bad)]) == 2
+    assert "mesh only" in capsys.readouterr().err
     assert sorted(os.listdir(tmp_path)) == before
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from agv_mj.cli.options import add_options, read_options, shipped
 from agv_mj.cli.progress import ProgressBar
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions, RunOptions
@@ -40,22 +42,23 @@ def run(args) -> int:
     run_opts, model_opts = opts[RunOptions], opts[ModelOptions]
     spec = load_spec(args.file)
     schedule = load_inputs(args.inputs, spec) if args.inputs else None
+    note = None
     bar = ProgressBar(f"{spec.name} ({args.engine})")
     if args.engine == "analytic":
         from agv_mj.analytic.run import simulate
 
         trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=opts[AnalyticOptions], model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
     else:
-        import sys
-
         from agv_mj.mujoco.build import resolved
         from agv_mj.mujoco.simulator import simulate
 
         mj_opts = opts[MujocoOptions]
         if mj_opts.timestep_s is None:
             step = resolved(spec, mj_opts, model_opts).timestep_s
-            print(f"note: MuJoCo time step {step * 1e3:g} ms, the longest of 0.5 ms, 0.25 ms, ... within the model's stability limit (--timestep to set it)", file=sys.stderr)
+            note = f"note: MuJoCo time step {step * 1e3:g} ms, the longest of 0.5 ms, 0.25 ms, ... within the model's stability limit (--timestep to set it)"
         trace = simulate(spec, schedule, duration_s=run_opts.duration_s, options=mj_opts, model_options=model_opts, output_dt_s=run_opts.output_dt_s, progress=bar)
     trace.write(args.output)
+    if note:
+        print(note, file=sys.stderr)
     print(f"wrote {args.output}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
     return 0

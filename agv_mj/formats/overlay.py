@@ -36,7 +36,8 @@ class ImportDefaults:
 class UnitOverride:
     """Overrides for the unit made from one joint."""
 
-    radius_m: float | None = decl(None, gt=0, doc="Wheel radius (needed for mesh-only wheels).")
+    wheel: bool | None = decl(None, doc="true: the link on this fixed joint is a wheel (URDFs for display often fix their wheels); its cylinder collision gives axis and radius.")
+    radius_m: float | None = decl(None, ge=1e-3, le=10.0, doc="Wheel radius (needed for mesh-only wheels); wheel joints only.")
     driven: bool | None = decl(None, doc="Whether a fixed-axle wheel is driven.")
     powered: bool | None = decl(None, doc="Whether a steering joint is motor-steered (else a free caster).")
     motor: PartialMotor | None = decl(None, doc="Motor fields that differ from [defaults].motor.")

@@ -130,11 +130,11 @@ class Motor:
 
 @dataclass(frozen=True, kw_only=True)
 class SteeringA:
-    """Vertical column; wheel centre offset d perpendicular to the wheel plane, towards the outside of the vehicle."""
+    """Vertical column; wheel centre offset d perpendicular to the wheel plane, positive towards the outside of the vehicle."""
 
     TAG: ClassVar[str] = "A"
     type: ClassVar[str] = "A"
-    offset_m: float = decl(0.0, doc="d: horizontal offset from joint A to the wheel centre B.", ge=0)
+    offset_m: float = decl(0.0, doc="d: horizontal offset from joint A to the wheel centre B, perpendicular to the wheel plane: positive outwards (away from the centre line y = 0), negative inboard.")
     column_length_m: float = decl(0.0, doc="b (Type A) or L (Type B): length of the column from joint A down to the wheel centre B.", ge=0)
     inclination_rad: ClassVar[float] = 0.0
 
@@ -153,7 +153,7 @@ class SteeringB:
 
     TAG: ClassVar[str] = "B"
     type: ClassVar[str] = "B"
-    offset_m: float = decl(0.0, doc="d: horizontal offset from joint A to the wheel centre B.", ge=0)
+    offset_m: float = decl(0.0, doc="d: horizontal offset from joint A to the wheel centre B, along the wheel plane: positive ahead of the column, negative behind it.")
     column_length_m: float = decl(doc="b (Type A) or L (Type B): length of the column from joint A down to the wheel centre B.", ge=0)
     inclination_rad: float = decl(doc="lambda: inclination of the column from the vertical.", ge=0, lt=math.pi / 2)
 

@@ -47,23 +47,44 @@ def refuse_holonomic(robot: Robot, accept_plugin: bool) -> None:
         )
 
 
-def find_wheels(robot: Robot, overrides) -> list[dict]:
+def _fixed_wheel_axis(robot: Robot, j):
+    """Spin axis (child-link frame) of a wheel declared on a fixed joint: its cylinder collision's axis."""
+    for c in robot.link(j.child).collisions:
+        if c.geometry.cylinder is not None:
+            origin = c.origin if c.origin is not None else np.eye(4)
+            return origin[:3, 2]
+    return None
+
+
+def find_wheels(robot: Robot, overrides, overlay_file: str) -> list[dict]:
     """Every wheel: joint, name, centre and axis in the root frame, radius, child link."""
     problems, wheels = [], []
     for j in robot.joints:
-        if not robot.is_spin(j):
+        ovr = overrides.get(j.name)
+        declared = ovr is not None and ovr.wheel
+        if j.type == "fixed" and declared:
+            a_link = _fixed_wheel_axis(robot, j)
+            if a_link is None:
+                problems.append(Problem(overlay_file, f"units.{j.name}.wheel", True, f"declares a wheel, but the link {j.child!r} has no cylinder collision to give its axis"))
+                continue
+        elif declared:
+            problems.append(Problem(overlay_file, f"units.{j.name}.wheel", True, f"does not apply: wheel = true declares a wheel on a fixed joint; {j.name!r} is a {j.type} joint"))
             continue
-        a = robot.axis_root(j)
+        elif not robot.is_spin(j):
+            continue
+        else:
+            a_link = np.asarray(j.axis if j.axis is not None else [1.0, 0, 0], dtype=float)
+        Tc = robot.T(j.child)
+        a = Tc[:3, :3] @ a_link
         if abs(a[2]) > VERTICAL_TOL:
+            if declared:
+                problems.append(Problem(overlay_file, f"units.{j.name}.wheel", True, f"the cylinder of {j.child!r} has a vertical axis: not a wheel"))
             continue
         link = robot.link(j.child)
-        a_link = np.asarray(j.axis if j.axis is not None else [1.0, 0, 0], dtype=float)
         prim = collision_primitive(link, a_link)
-        Tc = robot.T(j.child)
-        ovr = overrides.get(j.name)
         radius_ovr = ovr.radius_m if ovr is not None else None
         if prim is None or prim[0] in ("mesh", "box"):
-            if "wheel" not in (j.name + j.child).lower():
+            if "wheel" not in (j.name + j.child).lower() and not declared:
                 continue  # a roll joint of an arm, not a wheel
             if radius_ovr is None:
                 problems.append(
@@ -74,12 +95,36 @@ def find_wheels(robot: Robot, overrides) -> list[dict]:
         else:
             centre = (Tc @ np.r_[prim[2], 1.0])[:3]
             radius, note = float(radius_ovr if radius_ovr is not None else prim[1]), None
-        wheels.append(dict(joint=j, name=j.name, centre=centre, radius=radius, axis=a / np.linalg.norm(a), link=j.child, note=note))
+            if radius_ovr is not None:
+                note = f"{j.name}: radius {radius_ovr} m from the overlay (the URDF's collision says {prim[1]:.4g} m)"
+        if declared:
+            note = (note + "; " if note else "") + f"{j.name}: a wheel on a fixed joint (declared in the overlay), spinning about its cylinder's axis"
+        wheels.append(dict(joint=j, name=j.name, centre=centre, radius=radius, axis=a / np.linalg.norm(a), link=j.child, note=note, radius_from_overlay=radius_ovr is not None))
     if problems:
         raise SpecError(problems)
     if not wheels:
-        raise SpecError([Problem(robot.file, "joints", None, "has no wheel: no continuous joint with a horizontal axis carries a cylinder or sphere collision")])
+        named = [f"{j.name!r} ({j.type})" for j in robot.joints if "wheel" in (j.name + j.child).lower()]
+        hint = (
+            f"joints named like wheels: {', '.join(named[:6])}{' ...' if len(named) > 6 else ''}; a wheel on a fixed joint is declared in the overlay: [units.<joint>] wheel = true"
+            if named else "a wheel on a fixed joint is declared in the overlay: [units.<joint>] wheel = true"
+        )
+        raise SpecError([Problem(robot.file, "joints", None, "has no wheel: no continuous joint with a horizontal axis carries a cylinder or sphere collision", hint=hint)])
     return wheels
+
+
+def rigid_joints(robot: Robot, wheels, groups) -> list[str]:
+    """Movable joints between the root and a wheel that are neither its spin nor its steering joint (suspension, rockers): taken as rigid."""
+    by_child = robot.joint_of_child()
+    steering = {sj.name for members in groups.values() for sj, _ in members}
+    out = {}
+    for w in wheels:
+        ln = w["joint"].parent
+        while ln in by_child:
+            jj = by_child[ln]
+            if jj.type != "fixed" and jj.name not in steering:
+                out.setdefault(jj.name, (jj.type, []))[1].append(w["name"])
+            ln = jj.parent
+    return [f"joint {name!r} ({t}) above {', '.join(ws)}: taken as rigid at its zero position (suspension or rocker; the model has none)" for name, (t, ws) in out.items()]
 
 
 def ground_height(robot: Robot, wheels) -> float:
@@ -101,13 +146,6 @@ def steering_joint_of(robot: Robot, w: dict, by_child: dict):
             return None
         ln = jj.parent
     return None
-
-
-def check_override_names(robot: Robot, wheels, overrides, overlay_file: str) -> None:
-    known = sorted({w["name"] for w in wheels} | {j.name for j in robot.joints})
-    problems = [Problem(overlay_file, f"units.{name}", None, "names no joint of this URDF", hint=did_you_mean(name, known)) for name in overrides if name not in known]
-    if problems:
-        raise SpecError(problems)
 
 
 def group_by_steering(robot: Robot, wheels) -> tuple[list[dict], dict[str, list]]:

@@ -33,6 +33,15 @@ class MassProperties:
         cg = self.cg
         self.yaw_inertia_kgm2 = sum(I[2, 2] + m * ((c[0] - cg[0]) ** 2 + (c[1] - cg[1]) ** 2) for _, m, c, I in self.links)
 
+    def placeholders(self, extent_m: float) -> list[str]:
+        """Links whose own yaw inertia looks like a placeholder: a radius of gyration beyond twice the wheelbase's reach."""
+        out = []
+        for ln, m, _, I in self.links:
+            k = (I[2, 2] / m) ** 0.5
+            if k > 2 * extent_m and I[2, 2] > 0.1 * self.yaw_inertia_kgm2:
+                out.append(f"link {ln!r}: inertia I_zz {I[2, 2]:.4g} kg m^2 on {m:.4g} kg (radius of gyration {k:.3g} m, the wheels reach {extent_m:.3g} m) looks like a placeholder; it is {100 * I[2, 2] / self.yaw_inertia_kgm2:.0f} % of the yaw inertia")
+        return out
+
     def mass_of(self, names) -> float:
         return sum(m for ln, m, _, _ in self.links if ln in names)
 

@@ -1,7 +1,8 @@
-"""Reading a URDF: refusal of unexpanded xacro, the joint tree with transforms (yourdfpy, no meshes), XML facts."""
+"""Reading a URDF: xacro expanded, the joint tree with transforms (yourdfpy, no meshes), XML facts."""
 
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,35 +18,8 @@ def _problem(file, where, msg, value=None, hint=None):
     return Problem(file, where, value, msg, hint=hint)
 
 
-def check_xacro(path: Path) -> list[Problem]:
-    """Unexpanded xacro in names or attributes: one problem per occurrence (line, attribute)."""
-    from lxml import etree
-
-    file = str(path)
-    try:
-        tree = etree.parse(str(path))
-    except etree.XMLSyntaxError as e:
-        return [_problem(file, f"line {e.lineno}", f"is not well-formed XML: {e.msg}")]
-    out = []
-    for el in tree.iter():
-        if not isinstance(el.tag, str):
-            continue
-        if el.tag.startswith("{") and "xacro" in el.tag:
-            out.append(_problem(file, f"line {el.sourceline}", f"<{etree.QName(el).localname}> is a xacro element: this file is xacro saved as .urdf", hint="expand it first: xacro robot.urdf.xacro > robot.urdf"))
-            continue
-        for k, v in el.attrib.items():
-            if "$(" in v or "${" in v:
-                out.append(
-                    _problem(file, f"line {el.sourceline}, <{el.tag} {k}=...>", f"unexpanded xacro substitution in attribute {k!r}", value=v, hint="expand the xacro (xacro robot.urdf.xacro > robot.urdf) or replace the substitution by a value")
-                )
-    return out
-
-
-def xml_facts(path: Path) -> tuple[set[str], list[str]]:
+def xml_facts(tree) -> tuple[set[str], list[str]]:
     """Joint names named by transmissions, and Gazebo plugin filenames."""
-    from lxml import etree
-
-    tree = etree.parse(str(path))
     trans = set()
     for t in tree.iter("transmission"):
         for j in t.iter("joint"):
@@ -63,6 +37,7 @@ class Robot:
     file: str
     transmissions: set
     plugins: list
+    expanded: bool = False  # read through xacro
 
     @property
     def root(self) -> str:
@@ -113,20 +88,73 @@ class Robot:
         return out
 
 
-def read_robot(path: Path) -> Robot:
-    """Parse ``path``; unexpanded xacro and unparsable files raise :class:`SpecError`."""
+def check_tree(file: str, model) -> list[Problem]:
+    """The joints must form a tree: every link the child of at most one joint, one root, no loop."""
+    links = {ln.name for ln in model.links}
+    parent_of: dict[str, str] = {}
+    problems = []
+    for j in model.joints:
+        for end in (j.parent, j.child):
+            if end not in links:
+                problems.append(Problem(file, f"joint {j.name!r}", end, "names a link that does not exist"))
+        if j.child in parent_of:
+            problems.append(Problem(file, f"joint {j.name!r}", j.child, f"makes {j.child!r} the child of a second joint (after {parent_of[j.child]!r}): a kinematic loop or a duplicate; URDF describes trees only"))
+        parent_of[j.child] = j.name
+    if problems:
+        return problems
+    by_child = {j.child: j.parent for j in model.joints}
+    for start in by_child:
+        seen, ln = set(), start
+        while ln in by_child:
+            if ln in seen:
+                return [Problem(file, "joints", sorted(seen), "form a loop: URDF describes trees only")]
+            seen.add(ln)
+            ln = by_child[ln]
+    roots = sorted(links - set(by_child))
+    if len(roots) != 1:
+        return [Problem(file, "links", roots, f"{len(roots)} links have no parent joint: a URDF has exactly one root")]
+    return []
+
+
+def read_robot(path: Path, xacro_args: dict | None = None, package_paths: dict | None = None) -> Robot:
+    """Parse ``path`` (expanding xacro first where it needs it); unparsable files raise :class:`SpecError`."""
     import yourdfpy
+    from lxml import etree
+
+    from agv_mj.urdf import xacro_expand
 
     file = str(path)
-    problems = check_xacro(path)
-    if problems:
-        raise SpecError(problems)
     try:
-        u = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True, load_collision_meshes=False, build_collision_scene_graph=False)
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise SpecError([Problem(file, "", None, f"is not UTF-8 text (byte {e.start}): not a URDF file")]) from None
+    expanded = xacro_expand.needs_expansion(file, text)
+    if expanded:
+        text = xacro_expand.expand(path, xacro_args, package_paths)
+        problems = xacro_expand.leftover_problems(file, text)
+        if problems:
+            raise SpecError(problems)
+    elif xacro_args:
+        raise SpecError([Problem(file, "--xacro-arg", sorted(xacro_args), "given, but the file is plain URDF (no xacro)")])
+    try:
+        tree = etree.parse(io.BytesIO(text.encode()), parser=etree.XMLParser(remove_blank_text=True))
+    except etree.XMLSyntaxError as e:
+        raise SpecError([Problem(file, f"line {e.lineno}", None, f"is not well-formed XML: {e.msg}")]) from None
+    root = tree.getroot()
+    etree.strip_tags(root, etree.Comment)  # as yourdfpy.URDF.load does
+    try:
+        model = yourdfpy.URDF._parse_robot(xml_element=root)
     except Exception as e:  # yourdfpy raises plain ValueError/KeyError on bad files
         raise SpecError([Problem(file, "", None, f"cannot be parsed as URDF: {e}")]) from None
-    trans, plugins = xml_facts(path)
-    return Robot(u, file, trans, plugins)
+    tree_problems = check_tree(file, model)
+    if tree_problems:
+        raise SpecError(tree_problems)
+    try:
+        u = yourdfpy.URDF(robot=model, build_scene_graph=True, load_meshes=False, build_collision_scene_graph=False, load_collision_meshes=False)
+    except Exception as e:  # yourdfpy raises plain ValueError/KeyError on bad files
+        raise SpecError([Problem(file, "", None, f"cannot be parsed as URDF: {e}")]) from None
+    trans, plugins = xml_facts(tree)
+    return Robot(u, file, trans, plugins, expanded)
 
 
 def collision_primitive(link, axis_link: np.ndarray | None):

@@ -52,7 +52,7 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
                 problems.append(Problem(file, f"units[{i}].position_m", list(u.position_m), f"is the same point as units[{j}]; two units cannot share joint A"))
         points.append((i, u.position_m))
         st = u.steering
-        if st is not None and st.type == "A" and st.offset_m > 0 and u.position_m[1] == 0.0:
+        if st is not None and st.type == "A" and st.offset_m != 0 and u.position_m[1] == 0.0:
             problems.append(
                 Problem(
                     file, f"units[{i}].steering.offset_m", st.offset_m,
