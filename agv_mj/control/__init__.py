@@ -1,0 +1,1 @@
+"""Path tracking: paths and their reference motion, inverse dynamics, the tracking controller, linearisation, runs on both engines."""

@@ -1,0 +1,114 @@
+"""Tracking a path on an engine: the closed loop at the controller's rate, and what it achieved.
+
+The tracked point's cross-track error is its signed distance from the path
+(left positive) at the nearest point; the heading error the body's yaw less
+the path's direction there. Metrics are over the whole run, rest included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from agv_mj.analytic.model import ITH, IU, IR, IV, Model
+from agv_mj.control.plants import AnalyticPlant, MujocoPlant
+from agv_mj.control.reference import Reference
+from agv_mj.control.tracker import Gains, Tracker, wrap
+from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
+from agv_mj.formats.vehicle import VehicleSpec
+
+SETTLE_S = 2.0  # the run goes on this long after the reference comes to rest
+
+
+@dataclass
+class TrackRun:
+    engine: str
+    time_s: np.ndarray
+    point_xy: np.ndarray  # (k, 2) tracked point
+    states: np.ndarray  # (k, nstate)
+    steer: np.ndarray  # (k, n)
+    current: np.ndarray  # (k, n)
+    cross_track_m: np.ndarray
+    heading_err_rad: np.ndarray
+    ref_xy: np.ndarray  # (k, 2) the reference point at each time
+    omega: np.ndarray  # (k, n) measured wheel spins
+    qpos: np.ndarray | None = None  # (k, nq) MuJoCo's configuration (its runs only)
+
+    def metrics(self) -> dict:
+        e = self.cross_track_m
+        return {
+            "cross_track_rms_m": float(np.sqrt(np.mean(e**2))),
+            "cross_track_max_m": float(np.max(np.abs(e))),
+            "heading_rms_rad": float(np.sqrt(np.mean(self.heading_err_rad**2))),
+            "peak_current_A": float(np.max(np.abs(self.current))),
+            "final_along_error_m": float(np.hypot(*(self.point_xy[-1] - self.ref_xy[-1]))),
+        }
+
+
+def compare_runs(runs: dict) -> dict:
+    """How far apart the engines' runs are: RMS difference of their cross-track errors and the largest distance between their tracked points."""
+    a, m = runs["analytic"], runs["mujoco"]
+    k = min(len(a.time_s), len(m.time_s))
+    return {
+        "cross_track_rms_difference_m": abs(a.metrics()["cross_track_rms_m"] - m.metrics()["cross_track_rms_m"]),
+        "point_distance_max_m": float(np.max(np.hypot(*(a.point_xy[:k] - m.point_xy[:k]).T))),
+    }
+
+
+def make_plant(engine: str, model: Model, analytic: AnalyticOptions, mujoco_options: MujocoOptions, model_options: ModelOptions):
+    if engine == "analytic":
+        return AnalyticPlant(model, analytic)
+    return MujocoPlant(model, mujoco_options, model_options)
+
+
+def track(
+    spec: VehicleSpec,
+    reference: Reference,
+    engine: str = "analytic",
+    *,
+    gains: Gains = Gains(),
+    analytic: AnalyticOptions = AnalyticOptions(),
+    mujoco_options: MujocoOptions = MujocoOptions(),
+    model_options: ModelOptions = ModelOptions(),
+    diverged_m: float = 1.0,
+) -> TrackRun:
+    """Run the closed loop from rest at the path's start until the reference has rested :data:`SETTLE_S`.
+
+    A cross-track error beyond ``diverged_m`` ends the run early (the metrics show it).
+    """
+    model = Model(spec, options=model_options)
+    plant = make_plant(engine, model, analytic, mujoco_options, model_options)
+    ctl = Tracker(model, reference, gains)
+    T = ctl.dt
+    n = int(round((reference.duration_s + SETTLE_S) / T))
+    t = np.arange(n + 1) * T
+    Q = np.zeros((n + 1, model.nstate))
+    P = np.zeros((n + 1, 2))
+    RP = np.zeros((n + 1, 2))
+    S = np.zeros((n + 1, model.n))
+    I = np.zeros((n + 1, model.n))
+    E = np.zeros(n + 1)
+    H = np.zeros(n + 1)
+    W = np.zeros((n + 1, model.n))
+    QP = np.zeros((n + 1, plant.m.nq)) if engine == "mujoco" else None
+    s_guess = 0.0
+    last = n
+    for k in range(n + 1):
+        meas = plant.measure()
+        steer, current = ctl(t[k], meas)
+        Q[k], S[k], I[k], W[k] = meas.q, steer, current, meas.omega
+        if QP is not None:
+            QP[k] = plant.d.qpos
+        P[k] = ctl.point(meas.q)
+        r = reference.at(t[k])
+        RP[k] = r["x"], r["y"]
+        s_guess, E[k], h = reference.track.nearest(P[k, 0], P[k, 1], s_guess)
+        H[k] = wrap(meas.q[ITH] - h)
+        if abs(E[k]) > diverged_m or not np.all(np.isfinite(meas.q)):
+            last = k
+            break
+        if k < n:
+            plant.advance(steer, current, T)
+    sl = slice(0, last + 1)
+    return TrackRun(engine, t[sl], P[sl], Q[sl], S[sl], I[sl], E[sl], H[sl], RP[sl], W[sl], None if QP is None else QP[sl])
