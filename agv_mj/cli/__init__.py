@@ -18,7 +18,7 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_INTERNAL = 3
 
-COMMANDS = ("models", "describe", "simulate", "mjcf", "compare", "track", "init_case", "view", "figures", "sweep", "import_urdf", "bench")
+COMMANDS = ("models", "describe", "simulate", "mjcf", "compare", "track", "init_case", "view", "figures", "sweep", "sweep_plot", "import_urdf", "bench")
 
 
 class Parser(argparse.ArgumentParser):

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 def register(sub) -> None:
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
-    b.add_argument("engine", choices=["analytic", "mujoco"], help="which engine to measure")
+    b.add_argument("engine", choices=["analytic", "mujoco", "sweep"], help="what to measure: an engine, or sweeps on Ray (needs the ray extra)")
     b.add_argument("--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)")
     b.add_argument("--batch", type=int, default=1024, help="batch size of the analytic benchmark (default: 1024)")
     b.add_argument("--steps", type=int, default=200, help="steps per measurement (default: 200; MuJoCo: 50 times as many)")
+    b.add_argument("--tasks", type=int, default=8, help="(sweep) tasks per measurement (default: 8)")
+    b.add_argument("--chunk", type=int, default=32, help="(sweep) variants per task (default: 32, the sweep files' default)")
     b.add_argument("--comparer", action="store_true", help="(mujoco) also time the comparer on the thesis cases, Python callback vs plugin")
     b.set_defaults(func=run)
 
@@ -16,10 +18,14 @@ def register(sub) -> None:
 def run(args) -> int:
     from agv_mj.errors import Problem, SpecError
 
-    bad = [Problem("command line", flag, v, "must be >= 1") for flag, v in (("--batch", args.batch), ("--steps", args.steps)) if v < 1]
+    bad = [Problem("command line", flag, v, "must be >= 1") for flag, v in (("--batch", args.batch), ("--steps", args.steps), ("--tasks", args.tasks), ("--chunk", args.chunk)) if v < 1]
     if bad:
         raise SpecError(bad)
-    if args.engine == "analytic":
+    if args.engine == "sweep":
+        from agv_mj.bench.sweep import sweep_bench
+
+        sweep_bench(tasks=args.tasks, chunk=args.chunk)
+    elif args.engine == "analytic":
         from agv_mj.bench.analytic import DEFAULT_FILES, analytic
 
         analytic(tuple(args.file or DEFAULT_FILES), batch=args.batch, steps=args.steps)

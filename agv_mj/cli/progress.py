@@ -9,8 +9,9 @@ import time
 class ProgressBar:
     """Call with the fraction done; shows the rate and the time left once the run takes a while."""
 
-    def __init__(self, label: str, stream=None):
+    def __init__(self, label: str, stream=None, total: int | None = None, unit: str = ""):
         self.label, self.stream = label, stream or sys.stderr
+        self.total, self.unit = total, unit
         self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
 
@@ -20,6 +21,8 @@ class ProgressBar:
         n = int(30 * frac)
         el = time.perf_counter() - self.t0
         left = f", {el * (1 - frac) / frac:.0f} s left" if 0 < frac < 1 else ""
+        if self.total and el > 0:
+            left = f", {frac * self.total / el:.3g} {self.unit}/s" + left
         self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%{left}   ")
         if frac >= 1:
             self.stream.write("\n")

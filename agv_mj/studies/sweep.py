@@ -1,63 +1,169 @@
-"""Sweeps: every combination of a grid of parameter values, run on both engines.
+"""Sweeps: variants of a vehicle by grid, list and random sampling, run on both engines in tasks.
 
-Variants are built from the vehicle file's document (a key is a path into it,
-``units.<name>`` selects a unit by name) and each is validated like a vehicle
-file; MuJoCo runs them with ``mujoco.rollout`` (:mod:`agv_mj.mujoco.batch`),
-the analytic engine as batches (:func:`agv_mj.analytic.run.simulate_batch`).
+A :class:`Design` is the sweep file made concrete: the table of parameter
+values (one row per variant, in a fixed order), built without running
+anything. Variants are cut into tasks of ``chunk`` consecutive variants; a
+task (:func:`run_task`) builds its variants' vehicles, runs the MuJoCo
+rollout batch and the analytic batch, and returns one row per variant and
+engine with the summary metrics and the engines' disagreement. Tasks are
+pure functions of (sweep file, range): any backend may run them, in any
+order, any number of times (a retried task gives the same rows).
 """
 
 from __future__ import annotations
 
 import copy
-import csv
+import hashlib
 import itertools
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
-from agv_mj.formats.validate import parse
-from agv_mj.formats.files import atomic_write, read_toml
+from agv_mj.errors import Problem, SpecError
+from agv_mj.formats.files import read_toml
+from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.formats.signals import Schedule
-from agv_mj.formats.sweep import SweepFile
+from agv_mj.formats.sweep import LatinHypercube, Normal, SweepFile, Uniform
 from agv_mj.formats.trace import Trace
-from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.formats.validate import parse, revalidate
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.vehicle.load import parse_spec, set_path
 
+OPTION_GROUPS = {"model": ModelOptions, "analytic": AnalyticOptions, "mujoco": MujocoOptions}
+ENGINES = ("analytic", "mujoco")
+
+
+def sample(dist, n: int, rng: np.random.Generator) -> np.ndarray:
+    if isinstance(dist, Uniform):
+        return rng.uniform(dist.low, dist.high, n)
+    if isinstance(dist, Normal):
+        return rng.normal(dist.mean, dist.std, n)
+    assert isinstance(dist, LatinHypercube)
+    strata = (rng.permutation(n) + rng.uniform(0.0, 1.0, n)) / n
+    return dist.low + (dist.high - dist.low) * strata
+
 
 @dataclass(frozen=True)
-class Sweep:
+class Design:
     path: Path
+    sha256: str
     model_path: Path
+    base: dict
+    file: SweepFile
+    keys: tuple[str, ...]
+    values: dict  # key -> (n,) array of that parameter's value per variant
     duration_s: float
-    grid: dict
-    variants: list[dict]
-    specs: list[VehicleSpec]
+
+    @property
+    def n(self) -> int:
+        return len(next(iter(self.values.values())))
+
+    @property
+    def chunk(self) -> int:
+        return self.file.sweep.chunk
+
+    def variant(self, i: int) -> dict:
+        return {k: _py(self.values[k][i]) for k in self.keys}
+
+    def tasks(self) -> list[tuple[int, int]]:
+        c = self.chunk
+        return [(a, min(a + c, self.n)) for a in range(0, self.n, c)]
+
+    def build(self, var: dict):
+        """``(spec, options by group)`` of one variant."""
+        doc = copy.deepcopy(self.base)
+        opts = {g: cls() for g, cls in OPTION_GROUPS.items()}
+        for k, v in var.items():
+            if k.startswith("options."):
+                _, group, field_name = k.split(".", 2)
+                opts[group] = replace(opts[group], **{field_name: v})
+            else:
+                set_path(doc, k, v, str(self.path), f"variant {var}")
+        spec = parse_spec(doc, file=f"{self.model_path} with {var}")
+        for o in opts.values():
+            revalidate(o, f"{self.path}: variant {var}")
+        return spec, opts
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def _py(x):
+    return x.item() if isinstance(x, np.generic) else x
+
+
+def _key_problems(file: str, sf: SweepFile) -> list[Problem]:
+    out = []
+    for table in ("grid", "list", "random"):
+        for k in getattr(sf, table):
+            if k.startswith("options."):
+                parts = k.split(".")
+                if len(parts) != 3 or parts[1] not in OPTION_GROUPS:
+                    out.append(Problem(file, f"{table}.{k}", None, "an option key is options.<group>.<key>", choices=tuple(OPTION_GROUPS)))
+                elif parts[2] not in OPTION_GROUPS[parts[1]].__dataclass_fields__:
+                    from agv_mj.formats.validate import did_you_mean
+
+                    names = sorted(OPTION_GROUPS[parts[1]].__dataclass_fields__)
+                    out.append(Problem(file, f"{table}.{k}", None, f"is no {parts[1]} option", choices=tuple(names), hint=did_you_mean(parts[2], names)))
+    return out
+
+
+def load_design(path: str | Path) -> Design:
+    """Read and check a sweep file; every parameter's values are checked on the base vehicle before any run."""
     path = Path(path)
     file = str(path)
     sf = parse(SweepFile, read_toml(path), file)
+    problems = _key_problems(file, sf)
+    if problems:
+        raise SpecError(problems)
     model_path = (path.parent / sf.sweep.model).resolve()
     base = read_toml(model_path, what=f"{file}: sweep.model")
-    keys = list(sf.grid)
-    variants, specs = [], []
-    for combo in itertools.product(*(sf.grid[k] for k in keys)):
-        d = copy.deepcopy(base)
-        var = dict(zip(keys, combo))
-        for k, v in var.items():
-            set_path(d, k, v, file, f"grid.{k}")
-        specs.append(parse_spec(d, file=f"{model_path} with {var}"))
-        variants.append(var)
-    duration = float(sf.sweep.duration_s or (specs[0].inputs.duration_s if specs[0].inputs else 5.0))
-    return Sweep(path, model_path, duration, dict(sf.grid), variants, specs)
+    rng = np.random.default_rng(sf.sweep.seed)
+    S = sf.sweep.samples if sf.random else 1
+    rand = {k: sample(d, S, rng) for k, d in sf.random.items()}
+    grid_keys = list(sf.grid)
+    combos = list(itertools.product(*(sf.grid[k] for k in grid_keys))) or [()]
+    L = len(next(iter(sf.list.values()))) if sf.list else 1
+    n = len(combos) * L * S
+    values = {}
+    idx = np.arange(n)
+    g, rest = np.divmod(idx, L * S)
+    l, s = np.divmod(rest, S)
+    for j, k in enumerate(grid_keys):
+        values[k] = np.array([combos[gi][j] for gi in g], dtype=object if isinstance(combos[0][j], str) else None)
+    for k, vals in sf.list.items():
+        values[k] = np.asarray(vals, dtype=object if isinstance(vals[0], str) else None)[l]
+    for k, vals in rand.items():
+        values[k] = vals[s]
+    keys = tuple(grid_keys) + tuple(sf.list) + tuple(sf.random)
+    sha = hashlib.sha256(path.read_bytes() + Path(model_path).read_bytes()).hexdigest()
+    duration = None
+    d = Design(path, sha, model_path, base, sf, keys, values, 0.0)
+    # Each parameter's distinct values (a random one's extremes) on the base vehicle: the field checks, before any run.
+    problems = []
+    for k in keys:
+        vals = values[k]
+        probe = [vals.min(), vals.max()] if k in rand else list(dict.fromkeys(_py(v) for v in vals))
+        for v in probe:
+            try:
+                spec, _ = d.build({k: _py(v)})
+            except SpecError as e:
+                problems += [replace(p, file=file, path=f"{_table(sf, k)}.{k}", value=_py(v)) if p.file != file else p for p in e.problems[:1]]
+                break
+            duration = duration or spec.inputs.duration_s if spec.inputs else duration
+    if problems:
+        raise SpecError(problems)
+    spec0, _ = d.build({})
+    duration = float(sf.sweep.duration_s or (spec0.inputs.duration_s if spec0.inputs else 5.0))
+    return replace(d, duration_s=duration)
+
+
+def _table(sf, k):
+    return next(t for t in ("grid", "list", "random") if k in getattr(sf, t))
 
 
 def summarise(trace: Trace) -> dict:
-    """Final pose and speed, and the largest slip angle of any unit."""
+    """Final pose and speed, and the largest yaw rate and slip angle of any unit."""
     slip = max(float(np.max(np.abs(trace[f"{u}.slip_rad"]))) for u in trace.units)
     return {
         "final_X_m": float(trace["X_m"][-1]),
@@ -69,27 +175,84 @@ def summarise(trace: Trace) -> dict:
     }
 
 
-def run_sweep(sw: Sweep, *, engines=("analytic", "mujoco"), threads: int = 2, progress=None) -> list[dict]:
-    """One result row per variant and engine."""
-    schedules = [s.inputs or Schedule() for s in sw.specs]
+METRICS = ("final_X_m", "final_Y_m", "final_yaw_rad", "final_u_mps", "max_abs_r_radps", "max_abs_slip_rad")
+
+
+def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: int = 1) -> list[dict]:
+    """Rows of variants ``start .. stop - 1``: per variant and engine its metrics, and (both engines) their disagreement.
+
+    A variant that the spec refuses (a combination of values) or an engine
+    cannot run gives rows with ``status`` naming why, not an exception: one
+    bad corner does not stop a study.
+    """
+    built, status = {}, {}
+    for i in range(start, stop):
+        try:
+            built[i] = design.build(design.variant(i))
+        except SpecError as e:
+            status[i] = "invalid: " + str(e.problems[0])
+    results = {e: {} for e in engines}
+    # Variants sharing options run as one batch per engine.
+    groups: dict[tuple, list[int]] = {}
+    for i, (_, opts) in built.items():
+        groups.setdefault(tuple(sorted((g, repr(o)) for g, o in opts.items())), []).append(i)
+    for idx in groups.values():
+        specs = [built[i][0] for i in idx]
+        opts = built[idx[0]][1]
+        schedules = [s.inputs or Schedule() for s in specs]
+        for e in engines:
+            try:
+                if e == "mujoco":
+                    traces = mujoco_batch(specs, schedules, design.duration_s, threads=threads, options=opts["mujoco"], model_options=opts["model"])
+                else:
+                    traces = analytic_batch(specs, schedules, design.duration_s, options=opts["analytic"], model_options=opts["model"], workers=threads)
+                for i, tr in zip(idx, traces):
+                    results[e][i] = summarise(tr)
+            except Exception as ex:  # an engine refusing a batch: run its variants one by one to name the one
+                for i, s, sch in zip(idx, specs, schedules):
+                    try:
+                        one = (mujoco_batch([s], [sch], design.duration_s, threads=1, options=opts["mujoco"], model_options=opts["model"]) if e == "mujoco"
+                               else analytic_batch([s], [sch], design.duration_s, options=opts["analytic"], model_options=opts["model"], workers=1))
+                        results[e][i] = summarise(one[0])
+                    except Exception as ex1:  # noqa: BLE001 - recorded in the row
+                        status.setdefault(i, f"{e} failed: {ex1}")
+                del ex
+    tol = design.file.sweep.tolerance_m
     rows = []
-    for engine in engines:
-        if engine == "mujoco":
-            traces = mujoco_batch(sw.specs, schedules, sw.duration_s, threads=threads, progress=progress)
-        else:
-            traces = analytic_batch(sw.specs, schedules, sw.duration_s, progress=progress)
-        for var, tr in zip(sw.variants, traces):
-            rows.append({"engine": engine, **var, **summarise(tr)})
+    for i in range(start, stop):
+        var = design.variant(i)
+        both = all(i in results[e] for e in ENGINES) and set(engines) == set(ENGINES)
+        if both:
+            a, m = results["analytic"][i], results["mujoco"][i]
+            dis = float(np.hypot(a["final_X_m"] - m["final_X_m"], a["final_Y_m"] - m["final_Y_m"]))
+        for e in engines:
+            row = {"variant": i, "engine": e, **var}
+            row.update(results[e].get(i, {k: float("nan") for k in METRICS}))
+            row["disagreement_m"] = dis if both else float("nan")
+            row["disagrees"] = bool(both and dis > tol)
+            row["status"] = status.get(i, "ok")
+            rows.append(row)
     return rows
 
 
-def write_table(rows: list[dict], path: str | Path) -> Path:
-    """CSV (``.csv``) of the result rows, written atomically."""
+def timed_task(design_path: str, sha256: str, start: int, stop: int, engines=ENGINES) -> tuple[list[dict], float]:
+    """:func:`run_task` from the sweep file's path (for workers), and its compute time; the file must still be the one the sweep started with."""
+    t0 = time.perf_counter()
+    design = _design(design_path)
+    if design.sha256 != sha256:
+        raise SpecError([Problem(design_path, "", None, "changed while the sweep ran (its SHA-256 differs): start it again")])
+    rows = run_task(design, start, stop, engines)
+    return rows, time.perf_counter() - t0
 
-    def write(tmp: Path) -> None:
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
 
-    return atomic_write(path, write)
+_CACHE: dict = {}
+
+
+def _design(path: str) -> Design:
+    """The design of ``path``, loaded once per process (a worker runs many tasks of one sweep)."""
+    p = Path(path)
+    key = (str(p.resolve()), p.stat().st_mtime_ns)
+    if key not in _CACHE:
+        _CACHE.clear()
+        _CACHE[key] = load_design(p)
+    return _CACHE[key]
