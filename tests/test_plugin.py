@@ -139,20 +139,23 @@ duration_s = 0.3
 "units.front.cornering_stiffness_N_per_rad" = [3000.0, 5000.0]
 """
     )
-    sw = sweeps.load_sweep(sw_file)
-    assert len(sw.variants) == 4
-    mb = mujoco_batch(sw.specs, [s.inputs for s in sw.specs], 0.3, threads=2)
-    ab = analytic_batch(sw.specs, [s.inputs for s in sw.specs], 0.3)
-    for spec, m_tr, a_tr in zip(sw.specs, mb, ab):
+    design = sweeps.load_design(sw_file)
+    assert design.n == 4
+    specs = [design.build(design.variant(i))[0] for i in range(design.n)]
+    mb = mujoco_batch(specs, [s.inputs for s in specs], 0.3, threads=2)
+    ab = analytic_batch(specs, [s.inputs for s in specs], 0.3)
+    for spec, m_tr, a_tr in zip(specs, mb, ab):
         ref = mujoco_run(spec, None, 0.3)
         for col in ref.names:
             assert np.array_equal(ref[col], m_tr[col]), col
         aref = analytic_run(spec, None, 0.3)
         np.testing.assert_allclose(a_tr["u_mps"], aref["u_mps"], rtol=0, atol=1e-12)
-    rows = sweeps.run_sweep(sw, threads=2)
-    out = sweeps.write_table(rows, tmp_path / "r.csv")
-    lines = out.read_text().splitlines()
-    assert len(lines) == 1 + 8 and "final_X_m" in lines[0]
+    # A task's rows are those runs' summaries, engine by engine.
+    rows = sweeps.run_task(design, 0, design.n, threads=2)
+    assert len(rows) == 8
+    for r in rows:
+        tr = (mb if r["engine"] == "mujoco" else ab)[r["variant"]]
+        assert r["final_X_m"] == float(tr["X_m"][-1]) and r["status"] == "ok"
 
 
 def test_analytic_batch_of_inputs_matches_single_runs():
