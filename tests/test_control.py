@@ -125,7 +125,6 @@ def _roundtrip(name):
         return compiled.rhs(cm, q, steer, i)
 
     q = model.initial_state()
-    # Free casters start trailing the motion they will see (straight ahead).
     dt, t, worst = 1e-3, 0.0, 0.0
     while t < T - 1e-12:
         k1 = f(t, q)

@@ -218,3 +218,15 @@ def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path, ray_cluster):
     res = run_sweep(d, tmp_path / "r.parquet", backend="ray", task_fn=kills_its_worker_once)
     assert (tmp_path / "killed_4").exists()  # the worker did die
     assert rows_of(res.table) == local
+
+
+def test_a_refused_combination_becomes_rows_with_its_reason(tmp_path):
+    """Each value is fine on the base vehicle; together the units outweigh the vehicle."""
+    f = tmp_path / "c.toml"
+    f.write_text(f'[sweep]\nmodel = "{MODEL}"\nduration_s = 0.2\n[grid]\n"body.mass_kg" = [30.0, 124.5]\n"units.front.mass_kg" = [9.5, 20.0]\n')
+    d = load_design(f)
+    rows = rows_of(run_sweep(d, tmp_path / "r.parquet").table)
+    bad = [r for r in rows if r["status"] != "ok"]
+    assert {(r["body.mass_kg"], r["units.front.mass_kg"]) for r in bad} == {(30.0, 20.0)}
+    assert all(r["status"].startswith("invalid: ") and np.isnan(r["final_X_m"]) for r in bad)
+    assert sum(r["status"] == "ok" for r in rows) == 6

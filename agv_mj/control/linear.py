@@ -110,7 +110,6 @@ def closed_loop_eigenvalues(model: Model, speed_mps: float, gains: Gains = Gains
 
     z0 = np.concatenate([q0, np.zeros(n), [0.0]])
     z0[IX] = 0.0
-    base = step(z0)
     # Left out: the integrals of undriven units, and roll below 4 DOF (never moves).
     frozen = {IPHI, IP} if model.spec.dof < 4 else set()
     keep = [j for j in range(len(z0)) if j not in frozen and not (nq <= j < nq + n and not model.arr.is_driven[j - nq])]
@@ -121,7 +120,6 @@ def closed_loop_eigenvalues(model: Model, speed_mps: float, gains: Gains = Gains
         zp[j] += h
         zm[j] -= h
         J[:, col] = ((step(zp) - step(zm)) / (2 * h))[keep]
-    del base
     mu = np.linalg.eigvals(J)
     lam = np.log(mu.astype(complex)) / T
     return lam[np.argsort(-lam.real)]

@@ -137,7 +137,6 @@ def load_design(path: str | Path) -> Design:
         values[k] = vals[s]
     keys = tuple(grid_keys) + tuple(sf.list) + tuple(sf.random)
     sha = hashlib.sha256(path.read_bytes() + Path(model_path).read_bytes()).hexdigest()
-    duration = None
     d = Design(path, sha, model_path, base, sf, keys, values, 0.0)
     # Each parameter's distinct values (a random one's extremes) on the base vehicle: the field checks, before any run.
     problems = []
@@ -146,11 +145,10 @@ def load_design(path: str | Path) -> Design:
         probe = [vals.min(), vals.max()] if k in rand else list(dict.fromkeys(_py(v) for v in vals))
         for v in probe:
             try:
-                spec, _ = d.build({k: _py(v)})
+                d.build({k: _py(v)})
             except SpecError as e:
                 problems += [replace(p, file=file, path=f"{_table(sf, k)}.{k}", value=_py(v)) if p.file != file else p for p in e.problems[:1]]
                 break
-            duration = duration or spec.inputs.duration_s if spec.inputs else duration
     if problems:
         raise SpecError(problems)
     spec0, _ = d.build({})
@@ -208,7 +206,7 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
                     traces = analytic_batch(specs, schedules, design.duration_s, options=opts["analytic"], model_options=opts["model"], workers=threads)
                 for i, tr in zip(idx, traces):
                     results[e][i] = summarise(tr)
-            except Exception as ex:  # an engine refusing a batch: run its variants one by one to name the one
+            except Exception:  # an engine refusing a batch: run its variants one by one to name the one
                 for i, s, sch in zip(idx, specs, schedules):
                     try:
                         one = (mujoco_batch([s], [sch], design.duration_s, threads=1, options=opts["mujoco"], model_options=opts["model"]) if e == "mujoco"
@@ -216,7 +214,6 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
                         results[e][i] = summarise(one[0])
                     except Exception as ex1:  # noqa: BLE001 - recorded in the row
                         status.setdefault(i, f"{e} failed: {ex1}")
-                del ex
     tol = design.file.sweep.tolerance_m
     rows = []
     for i in range(start, stop):
