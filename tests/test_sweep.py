@@ -187,6 +187,9 @@ def ray_cluster(tmp_path_factory):
     assert ray.nodes()[0]["NodeManagerAddress"] == "127.0.0.1"  # loopback only
     yield ray
     ray.shutdown()
+    import shutil
+
+    shutil.rmtree(short, ignore_errors=True)
 
 
 def test_ray_and_local_give_the_same_rows(tmp_path, ray_cluster):
