@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from agv_mj.analytic import compiled
-from agv_mj.analytic.model import IR, IU, IV, NBODY, Model
+from agv_mj.analytic.model import IR, IU, IV, Model
 from agv_mj.cli import main
 from agv_mj.control.inverse import InverseDynamics
 from agv_mj.control.linear import closed_loop_eigenvalues, cruise_point, linearise

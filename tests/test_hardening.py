@@ -7,7 +7,6 @@ instabilities, limits, outputs, interrupts.
 
 from __future__ import annotations
 
-import os
 import re
 import signal
 import subprocess

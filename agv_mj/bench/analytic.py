@@ -23,7 +23,6 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-import numpy as np
 
 from agv_mj.analytic import compiled
 from agv_mj.analytic.integrate import InputArrays, rk4_step

@@ -43,7 +43,7 @@ def case_text(doc: dict, header: str) -> str:
 
 
 def run(args) -> int:
-    from agv_mj.errors import Problem, SpecError
+    from agv_mj.errors import Problem
     from agv_mj.formats.files import check_output, require_outputs, write_text
     from agv_mj.vehicle.load import load_spec
     from pathlib import Path

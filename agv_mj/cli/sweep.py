@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from agv_mj.cli.options import shipped
 
 
@@ -15,14 +17,8 @@ def register(sub) -> None:
     w.add_argument("--workers", type=int, default=2, help="concurrent tasks: local threads, or a local Ray's CPUs (default: 2)")
     w.add_argument("--chunk", type=int, help="variants per task (default: the sweep file's, 32)")
     w.add_argument("--resume", action="store_true", help="continue a stopped sweep from the tasks already written")
-    w.add_argument("--threads", type=int, help=argparse_suppress())
+    w.add_argument("--threads", type=int, help=argparse.SUPPRESS)  # the old name of --workers
     w.set_defaults(func=run)
-
-
-def argparse_suppress():
-    import argparse
-
-    return argparse.SUPPRESS
 
 
 def run(args) -> int:
@@ -54,10 +50,11 @@ def run(args) -> int:
     target = args.output if parquet else args.output + ".parquet"
     res = run_sweep(design, target, backend=args.backend, workers=workers, address=args.address, resume=args.resume, engines=engines, progress=ProgressBar("sweep", total=design.n, unit="variants"))
     if not parquet:
-        from agv_mj.formats.files import atomic_write
         from pathlib import Path
 
-        atomic_write(args.output, lambda tmp: res.table.to_pandas().to_csv(tmp, index=False) if _has_pandas() else _csv(res.table, tmp))
+        from agv_mj.formats.files import atomic_write
+
+        atomic_write(args.output, lambda tmp: _csv(res.table, tmp))
         Path(target).unlink()
     table = res.table
     ok = [s == "ok" for s in table.column("status").to_pylist()]
@@ -65,14 +62,6 @@ def run(args) -> int:
     skipped = f", {res.tasks_skipped} tasks already done" if res.tasks_skipped else ""
     print(f"wrote {args.output}: {table.num_rows} rows ({sum(ok)} ok){skipped}; {dis} variants where the engines disagree beyond {design.file.sweep.tolerance_m:g} m; {res.elapsed_s:.1f} s")
     return 0
-
-
-def _has_pandas() -> bool:
-    try:
-        import pandas  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def _csv(table, tmp) -> None:

@@ -25,7 +25,7 @@ import numpy as np
 
 from agv_mj.errors import EngineError
 from agv_mj.analytic import compiled
-from agv_mj.analytic.model import IR, IU, IV, Model
+from agv_mj.analytic.model import IR, IU, IV, NBODY, Model
 from agv_mj.vehicle.kinematics import inverse_kinematics
 
 # Singular values of the drive below this fraction of the largest are not used: no current is spent on a direction it barely reaches.
@@ -85,29 +85,18 @@ class InverseDynamics:
             what = ", ".join(f"{n!r} at {s:.3g} m/s" for n, s in bad)
             raise EngineError(f"inverse kinematics: the motion (u, v, r) = ({u:.4g}, {v:.4g}, {r:.4g}) makes the fixed wheels slip sideways ({what}): a vehicle with fixed wheels cannot move sideways at their axle")
 
-    def steering(self, u, v, r) -> np.ndarray:
-        """Commanded steering angle of every unit (0 for unsteered ones)."""
-        ik = inverse_kinematics(self.model.spec, u, v, r)
-        out = np.zeros(self.model.n)
-        for k, name in enumerate(self.names):
-            if name in ik["steer_rad"]:
-                out[k] = float(ik["steer_rad"][name])
-        return out
-
     def kinematics(self, u, v, r) -> tuple[np.ndarray, np.ndarray]:
         """Steering angles and wheel speeds of every unit (one inverse-kinematics call)."""
         ik = inverse_kinematics(self.model.spec, u, v, r)
         steer = np.array([float(ik["steer_rad"].get(name, 0.0)) for name in self.names])
         return steer, np.array([float(ik["omega_radps"].get(name, 0.0)) for name in self.names])
 
-    def wheel_speeds(self, u, v, r) -> np.ndarray:
-        ik = inverse_kinematics(self.model.spec, u, v, r)
-        return np.array([float(ik["omega_radps"].get(name, 0.0)) for name in self.names])
+    def steering(self, u, v, r) -> np.ndarray:
+        """Commanded steering angle of every unit (0 for unsteered ones)."""
+        return self.kinematics(u, v, r)[0]
 
     def speed_map(self, q, steer) -> np.ndarray:
         """``G`` with wheel spins ``omega = G (u, v, r)`` at state ``q`` and steering ``steer`` (pure rolling; exact: linear in the velocities)."""
-        from agv_mj.analytic.model import NBODY
-
         n = self.model.n
         G = np.empty((n, 3))
         for j, idx in enumerate((IU, IV, IR)):

@@ -70,9 +70,9 @@ def cruise_point(model: Model, speed_mps: float):
     u, v, r = inv.body_velocity(speed_mps, 0.0)
     q[IU], q[IV], q[IR] = u, v, r
     a = model.arr
-    for j, i in enumerate(a.sw_idx):  # free casters trail their joints' velocity; servo-steered wheels at the commanded angle
-        q[NBODY + j] = math.atan2(v + r * a.ax[i], u - r * a.ay[i]) if a.is_caster[i] else inv.steering(u, v, r)[i]
     steer = inv.steering(u, v, r)
+    for j, i in enumerate(a.sw_idx):  # free casters trail their joints' velocity; servo-steered wheels at the commanded angle
+        q[NBODY + j] = math.atan2(v + r * a.ax[i], u - r * a.ay[i]) if a.is_caster[i] else steer[i]
     current = inv.currents(q, steer, np.zeros(len(inv.outputs)))
     return q, steer, current
 
@@ -92,13 +92,15 @@ def closed_loop_eigenvalues(model: Model, speed_mps: float, gains: Gains = Gains
     s0 = ref.at(t0)["s"]
     nq, n = model.nstate, model.n
 
+    plant = AnalyticPlant(model)
+    ctl = Tracker(model, ref, gains)
+
     def step(z):
         """One control period from the loop state ``z = (q with X from the reference, wheel integrals, e_y integral)``."""
-        plant = AnalyticPlant(model)
-        ctl = Tracker(model, ref, gains)
         q = z[:nq].copy()
         q[IX] += s0
-        plant.q, plant.steer = q, steer0.copy()
+        plant.q, plant.steer, plant.current = q, steer0.copy(), np.zeros(n)
+        ctl.reset()
         ctl.integral = z[nq : nq + n].copy()
         ctl.e_y_int = float(z[-1])
         ctl.last_steer = steer0.copy()

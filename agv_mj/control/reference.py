@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agv_mj.formats.path import Arc, Clothoid, PathFile, Straight
+from agv_mj.formats.path import Arc, PathFile, Straight
 
 DS_M = 1e-3
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agv_mj.analytic.model import ITH, IU, IR, IV, Model
+from agv_mj.analytic.model import ITH, Model
 from agv_mj.control.plants import AnalyticPlant, MujocoPlant
 from agv_mj.control.reference import Reference
 from agv_mj.control.tracker import Gains, Tracker, wrap
@@ -101,8 +101,7 @@ def track(
         if QP is not None:
             QP[k] = plant.d.qpos
         P[k] = ctl.point(meas.q)
-        r = reference.at(t[k])
-        RP[k] = r["x"], r["y"]
+        RP[k] = ctl.last_ref["x"], ctl.last_ref["y"]
         s_guess, E[k], h = reference.track.nearest(P[k, 0], P[k, 1], s_guess)
         H[k] = wrap(meas.q[ITH] - h)
         if abs(E[k]) > diverged_m or not np.all(np.isfinite(meas.q)):

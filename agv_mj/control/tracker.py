@@ -82,7 +82,6 @@ class Tracker:
         self.integral = np.zeros(self.model.n)
         self.last_steer = np.zeros(self.model.n)
         self.e_y_int = 0.0
-        self.s_guess = 0.0
 
     def hold_at_rest(self, steer: np.ndarray, u: float, v: float, r: float) -> np.ndarray:
         """A steered wheel whose joint would move slower than :data:`HOLD_MPS` keeps its last angle (at rest the angle is undefined)."""
@@ -116,7 +115,7 @@ class Tracker:
 
     def __call__(self, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
         q = m.q
-        r = self.ref.at(t)
+        self.last_ref = r = self.ref.at(t)  # kept for the caller's metrics
         px, py = self.point(q)
         th = q[ITH]
         dx, dy = r["x"] - px, r["y"] - py

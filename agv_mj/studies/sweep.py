@@ -28,7 +28,7 @@ from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.sweep import LatinHypercube, Normal, SweepFile, Uniform
 from agv_mj.formats.trace import Trace
-from agv_mj.formats.validate import parse, revalidate
+from agv_mj.formats.validate import did_you_mean, parse, revalidate
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.vehicle.load import parse_spec, set_path
 
@@ -101,8 +101,6 @@ def _key_problems(file: str, sf: SweepFile) -> list[Problem]:
                 if len(parts) != 3 or parts[1] not in OPTION_GROUPS:
                     out.append(Problem(file, f"{table}.{k}", None, "an option key is options.<group>.<key>", choices=tuple(OPTION_GROUPS)))
                 elif parts[2] not in OPTION_GROUPS[parts[1]].__dataclass_fields__:
-                    from agv_mj.formats.validate import did_you_mean
-
                     names = sorted(OPTION_GROUPS[parts[1]].__dataclass_fields__)
                     out.append(Problem(file, f"{table}.{k}", None, f"is no {parts[1]} option", choices=tuple(names), hint=did_you_mean(parts[2], names)))
     return out
@@ -176,6 +174,13 @@ def summarise(trace: Trace) -> dict:
 METRICS = ("final_X_m", "final_Y_m", "final_yaw_rad", "final_u_mps", "max_abs_r_radps", "max_abs_slip_rad")
 
 
+def _batch(engine: str, specs, schedules, duration_s: float, opts: dict, threads: int) -> list[Trace]:
+    """One engine's batch of runs with a variant's options."""
+    if engine == "mujoco":
+        return mujoco_batch(specs, schedules, duration_s, threads=threads, options=opts["mujoco"], model_options=opts["model"])
+    return analytic_batch(specs, schedules, duration_s, options=opts["analytic"], model_options=opts["model"], workers=threads)
+
+
 def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: int = 1) -> list[dict]:
     """Rows of variants ``start .. stop - 1``: per variant and engine its metrics, and (both engines) their disagreement.
 
@@ -200,20 +205,14 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
         schedules = [s.inputs or Schedule() for s in specs]
         for e in engines:
             try:
-                if e == "mujoco":
-                    traces = mujoco_batch(specs, schedules, design.duration_s, threads=threads, options=opts["mujoco"], model_options=opts["model"])
-                else:
-                    traces = analytic_batch(specs, schedules, design.duration_s, options=opts["analytic"], model_options=opts["model"], workers=threads)
-                for i, tr in zip(idx, traces):
+                for i, tr in zip(idx, _batch(e, specs, schedules, design.duration_s, opts, threads)):
                     results[e][i] = summarise(tr)
             except Exception:  # an engine refusing a batch: run its variants one by one to name the one
                 for i, s, sch in zip(idx, specs, schedules):
                     try:
-                        one = (mujoco_batch([s], [sch], design.duration_s, threads=1, options=opts["mujoco"], model_options=opts["model"]) if e == "mujoco"
-                               else analytic_batch([s], [sch], design.duration_s, options=opts["analytic"], model_options=opts["model"], workers=1))
-                        results[e][i] = summarise(one[0])
-                    except Exception as ex1:  # noqa: BLE001 - recorded in the row
-                        status.setdefault(i, f"{e} failed: {ex1}")
+                        results[e][i] = summarise(_batch(e, [s], [sch], design.duration_s, opts, 1)[0])
+                    except Exception as ex:  # noqa: BLE001 - recorded in the row
+                        status.setdefault(i, f"{e} failed: {ex}")
     tol = design.file.sweep.tolerance_m
     rows = []
     for i in range(start, stop):

@@ -103,7 +103,7 @@ def import_urdf(path: str | Path, overlay: str | Path | None = None, xacro_args:
     frame, frame_notes = vehicle_frame([w["axis"] for w in fixed], mass.cg, ground)
 
     b = UnitBuilder(robot, mass, ov, frame, len(fixed) + len(groups) + len(supports))
-    assumptions = ([f"expanded with xacro" + (f" ({', '.join(f'{k}:={v}' for k, v in xacro_args.items())})" if xacro_args else "")] if robot.expanded else [])
+    assumptions = (["expanded with xacro" + (f" ({', '.join(f'{k}:={v}' for k, v in xacro_args.items())})" if xacro_args else "")] if robot.expanded else [])
     assumptions += frame_notes + [w["note"] for w in wheels if w["note"]] + b.assumptions
     b.assumptions = assumptions
     units = [b.fixed_wheel(w) for w in fixed]

@@ -21,7 +21,6 @@ import re
 import numpy as np
 
 from agv_mj.errors import Problem, SpecError
-from agv_mj.formats.validate import did_you_mean
 from agv_mj.urdf.parse import VERTICAL_TOL, Robot, collision_primitive
 
 HOLONOMIC_PLUGINS = ("force_based_move", "planar_move", "mecanum", "omni")

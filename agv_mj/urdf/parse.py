@@ -116,6 +116,16 @@ def check_tree(file: str, model) -> list[Problem]:
     return []
 
 
+def parse_xml(file: str, text: str):
+    """The XML tree of ``text`` (blank text dropped, as yourdfpy reads it); malformed XML raises :class:`SpecError` with the line."""
+    from lxml import etree
+
+    try:
+        return etree.parse(io.BytesIO(text.encode()), parser=etree.XMLParser(remove_blank_text=True))
+    except etree.XMLSyntaxError as e:
+        raise SpecError([Problem(file, f"line {e.lineno}", None, f"is not well-formed XML: {e.msg}")]) from None
+
+
 def read_robot(path: Path, xacro_args: dict | None = None, package_paths: dict | None = None) -> Robot:
     """Parse ``path`` (expanding xacro first where it needs it); unparsable files raise :class:`SpecError`."""
     import yourdfpy
@@ -128,18 +138,15 @@ def read_robot(path: Path, xacro_args: dict | None = None, package_paths: dict |
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as e:
         raise SpecError([Problem(file, "", None, f"is not UTF-8 text (byte {e.start}): not a URDF file")]) from None
-    expanded = xacro_expand.needs_expansion(file, text)
+    tree = parse_xml(file, text)
+    expanded = xacro_expand.needs_expansion(tree)
     if expanded:
-        text = xacro_expand.expand(path, xacro_args, package_paths)
-        problems = xacro_expand.leftover_problems(file, text)
+        tree = parse_xml(file, xacro_expand.expand(path, xacro_args, package_paths))
+        problems = xacro_expand.leftover_problems(file, tree)
         if problems:
             raise SpecError(problems)
     elif xacro_args:
         raise SpecError([Problem(file, "--xacro-arg", sorted(xacro_args), "given, but the file is plain URDF (no xacro)")])
-    try:
-        tree = etree.parse(io.BytesIO(text.encode()), parser=etree.XMLParser(remove_blank_text=True))
-    except etree.XMLSyntaxError as e:
-        raise SpecError([Problem(file, f"line {e.lineno}", None, f"is not well-formed XML: {e.msg}")]) from None
     root = tree.getroot()
     etree.strip_tags(root, etree.Comment)  # as yourdfpy.URDF.load does
     try:

@@ -81,5 +81,5 @@ def self_check(text: str, targets: list[Target], file: str) -> str:
     (c, cw), (a, aw), (r, rw) = worst["centre"], worst["axis"], worst["radius"]
     return (
         f"self-check: {len(targets)} units rebuilt from the vehicle file against the URDF's forward kinematics: "
-        f"worst centre {c * 1e3:.3g} mm{f' ({cw})' if cw else ''}, axis {a * 1e3:.3g} mrad{f' ({aw})' if aw else ''}, radius {r * 1e3:.3g} mm (limits 1 mm, 1 mrad)"
+        f"worst centre {c * 1e3:.3g} mm{f' ({cw})' if cw else ''}, axis {a * 1e3:.3g} mrad{f' ({aw})' if aw else ''}, radius {r * 1e3:.3g} mm{f' ({rw})' if rw else ''} (limits 1 mm, 1 mrad)"
     )

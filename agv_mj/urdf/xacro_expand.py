@@ -31,26 +31,16 @@ def _substitutions(tree):
                 yield el.sourceline, (f"$({m.group(1)} ...)" if m.group(1) else "${...}"), f"{k}={v!r}"
 
 
-def _tree(text: str):
-    from lxml import etree
-
-    return etree.parse(io.BytesIO(text.encode()))
-
-
-def needs_expansion(file: str, text: str) -> bool:
-    from lxml import etree
-
-    try:
-        return next(_substitutions(_tree(text)), None) is not None
-    except etree.XMLSyntaxError as e:
-        raise SpecError([Problem(file, f"line {e.lineno}", None, f"is not well-formed XML: {e.msg}")]) from None
+def needs_expansion(tree) -> bool:
+    """Whether the parsed file holds xacro elements or substitutions."""
+    return next(_substitutions(tree), None) is not None
 
 
-def leftover_problems(file: str, text: str) -> list[Problem]:
-    """Substitutions still in ``text`` after expansion: one problem per distinct kind, with its first line and count."""
+def leftover_problems(file: str, tree) -> list[Problem]:
+    """Substitutions still in the expanded ``tree``: one problem per distinct kind, with its first line and count."""
     first: dict[str, tuple[int, str]] = {}
     count: dict[str, int] = {}
-    for line, kind, what in _substitutions(_tree(text)):
+    for line, kind, what in _substitutions(tree):
         first.setdefault(kind, (line, what))
         count[kind] = count.get(kind, 0) + 1
     return [Problem(file, "xacro", first[k][1], f"unexpanded {k} after expansion ({count[k]} in the file)", hint="give the value in the file") for k in first]

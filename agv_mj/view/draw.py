@@ -67,6 +67,15 @@ class Paths:
         return f"errors/{name}/budget"
 
     report = "report"
+    reference_path = "world/path/reference"
+
+    @staticmethod
+    def tracked(quantity: str, engine: str) -> str:
+        return f"tracking/{quantity}/{engine}"
+
+    @staticmethod
+    def unit_current(unit: str, engine: str) -> str:
+        return f"tracking/current_A/{unit}/{engine}"
 
 
 def colour(engine: str, shade: float = 1.0, alpha: int | None = None) -> list[int]:

@@ -1,8 +1,7 @@
 """A tracking run as a Rerun recording: the reference path, both vehicles drawn from the MuJoCo model, their tracked points, errors and currents.
 
-Entity paths are those of :class:`agv_mj.view.draw.Paths` plus ``path/reference``
-and ``tracking/<quantity>/<engine>``; the path is static, everything moving
-is sent as columns.
+Entity paths: :class:`agv_mj.view.draw.Paths`; the path is static, everything
+moving is sent as columns.
 """
 
 from __future__ import annotations
@@ -14,13 +13,6 @@ from agv_mj.view.draw import TIMELINE, Paths, colour
 from agv_mj.view.geometry import analytic_states
 
 APPLICATION_ID = "agv-mj"
-REFERENCE = "world/path/reference"
-
-
-def tracked(quantity: str, engine: str) -> str:
-    return f"tracking/{quantity}/{engine}"
-
-
 def blueprint(spec, runs: dict):
     import rerun.blueprint as rrb
 
@@ -47,7 +39,7 @@ def _states(sim, run) -> dict:
 
     spec = sim.spec
     names = [u.name for u in spec.units]
-    ideal = np.array([[run.steer[k, names.index(n)] for n in sim.ideal_fork] for k in range(len(run.time_s))]).reshape(len(run.time_s), len(sim.ideal_fork))
+    ideal = run.steer[:, [names.index(n) for n in sim.ideal_fork]]
     if run.qpos is not None:
         return {"qpos": run.qpos, "ideal": ideal}
     q = run.states
@@ -71,7 +63,7 @@ def log_tracking(spec, reference, runs: dict, rec) -> None:
     rr.log(Paths.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, recording=rec)  # ISO 8855: x forward, y left, z up
     tr = reference.track
     pts = np.column_stack([tr.x, tr.y, np.full(len(tr.x), 0.002)])[:: max(1, len(tr.x) // 4000)]
-    rr.log(REFERENCE, rr.LineStrips3D([pts], colors=[[40, 200, 90]], radii=[0.004]), static=True, recording=rec)
+    rr.log(Paths.reference_path, rr.LineStrips3D([pts], colors=[[40, 200, 90]], radii=[0.004]), static=True, recording=rec)
     sim = Simulator(spec)
     for engine, run in runs.items():
         times = [rr.TimeColumn(TIMELINE, duration=run.time_s)]
@@ -80,11 +72,11 @@ def log_tracking(spec, reference, runs: dict, rec) -> None:
         p3 = np.column_stack([run.point_xy, np.full(len(run.time_s), 0.004)])
         rr.log(Paths.path(engine), rr.LineStrips3D([p3[:: max(1, len(p3) // 4000)]], colors=[colour(engine, 1.0, 255)], radii=[0.003]), static=True, recording=rec)
         for q, values in (("cross_track_m", run.cross_track_m), ("heading_error_rad", run.heading_err_rad)):
-            rr.log(tracked(q, engine), rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]), static=True, recording=rec)
-            rr.send_columns(tracked(q, engine), indexes=times, columns=rr.Scalars.columns(scalars=values), recording=rec)
+            rr.log(Paths.tracked(q, engine), rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]), static=True, recording=rec)
+            rr.send_columns(Paths.tracked(q, engine), indexes=times, columns=rr.Scalars.columns(scalars=values), recording=rec)
         for i, u in enumerate(spec.units):
             if u.driven:
-                path = f"tracking/current_A/{u.name}/{engine}"
+                path = Paths.unit_current(u.name, engine)
                 rr.log(path, rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]), static=True, recording=rec)
                 rr.send_columns(path, indexes=times, columns=rr.Scalars.columns(scalars=run.current[:, i]), recording=rec)
 
