@@ -10,11 +10,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
+from agv_mj import engines
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.formats.shipped import resolve
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import Trace
+from agv_mj.formats.validate import revalidate
 from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.vehicle.prepared import PreparedVehicle
+from agv_mj.vehicle.prepared import prepare as _prepare
 
 
 def load_vehicle(path: str | Path) -> VehicleSpec:
@@ -31,32 +35,32 @@ def load_case(path: str | Path):
     return _load(resolve(str(path), "compare"))
 
 
-def _spec(vehicle) -> VehicleSpec:
-    return vehicle if isinstance(vehicle, VehicleSpec) else load_vehicle(vehicle)
+def prepare(vehicle, *, model: ModelOptions | None = None) -> PreparedVehicle:
+    """A vehicle (path, shipped name, spec or prepared vehicle) prepared once under ``model``: hand it to every later call."""
+    if model is not None:
+        revalidate(model)
+    if isinstance(vehicle, PreparedVehicle):
+        return _prepare(vehicle, model)
+    return _prepare(vehicle if isinstance(vehicle, VehicleSpec) else load_vehicle(vehicle), model)
 
 
 def simulate(
     vehicle,
     schedule: Schedule | None = None,
     *,
-    engine: Literal["analytic", "mujoco"] = "analytic",
+    engine: str = "analytic",
     duration_s: float | None = None,
-    model: ModelOptions = ModelOptions(),
-    analytic: AnalyticOptions = AnalyticOptions(),
-    mujoco: MujocoOptions = MujocoOptions(),
+    model: ModelOptions | None = None,
+    analytic: AnalyticOptions | None = None,
+    mujoco: MujocoOptions | None = None,
     output_dt_s: float = 0.01,
+    progress=None,
 ) -> Trace:
-    """Run a vehicle from rest on one engine; ``schedule`` defaults to the vehicle file's ``[inputs]``."""
-    spec = _spec(vehicle)
-    if engine == "analytic":
-        from agv_mj.analytic.run import simulate as run
+    """Run a vehicle from rest on one engine (``agv_mj.engines.NAMES``); ``schedule`` defaults to the vehicle file's ``[inputs]``.
 
-        return run(spec, schedule, duration_s=duration_s, options=analytic, model_options=model, output_dt_s=output_dt_s)
-    if engine == "mujoco":
-        from agv_mj.mujoco.simulator import simulate as run
-
-        return run(spec, schedule, duration_s=duration_s, options=mujoco, model_options=model, output_dt_s=output_dt_s)
-    raise ValueError(f"engine = {engine!r}: valid choices: analytic, mujoco")
+    ``progress``: called with the fraction done as the run goes.
+    """
+    return engines.simulate(prepare(vehicle, model=model), schedule, engine=engine, analytic=analytic, mujoco=mujoco, duration_s=duration_s, output_dt_s=output_dt_s, progress=progress)
 
 
 def compare(case):
@@ -66,15 +70,15 @@ def compare(case):
     return run(case if not isinstance(case, (str, Path)) else load_case(case))
 
 
-def build_mujoco(vehicle, *, mujoco: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()):
+def build_mujoco(vehicle, *, mujoco: MujocoOptions | None = None, model: ModelOptions | None = None):
     """The vehicle's ``mujoco.MjModel`` with the native wheel law (as the MuJoCo engine runs it)."""
     from agv_mj.mujoco.simulator import Simulator
 
-    return Simulator(_spec(vehicle), options=mujoco, model_options=model).model
+    return Simulator(prepare(vehicle, model=model), options=mujoco or MujocoOptions()).model
 
 
-def mjcf(vehicle, *, mujoco: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> dict[str, str]:
+def mjcf(vehicle, *, mujoco: MujocoOptions | None = None, model: ModelOptions | None = None, force_law: Literal["plugin", "none"] = "plugin") -> dict[str, str]:
     """The vehicle as MJCF files, Menagerie-style: ``{"<name>.xml": robot, "scene.xml": scene}``."""
     from agv_mj.mujoco.export import mjcf_files
 
-    return mjcf_files(_spec(vehicle), mujoco, model_options=model)
+    return mjcf_files(prepare(vehicle, model=model), mujoco or MujocoOptions(), force_law=force_law)

@@ -84,37 +84,34 @@ def diff_drive(**kw):
     return vehicle([driving("left", 0.0, 0.25), driving("right", 0.0, -0.25), caster("caster", 0.4, 0.0)], **kw)
 
 
-def _split(kw, *classes):
-    """Keyword arguments split by the option class that declares them."""
+def _options(kw: dict, cls):
+    """The keywords ``cls`` declares, as an instance, taken out of ``kw``."""
     import dataclasses
 
-    out = [{} for _ in classes]
-    for k, v in kw.items():
-        for i, cls in enumerate(classes):
-            if k in {f.name for f in dataclasses.fields(cls)}:
-                out[i][k] = v
-                break
-        else:
-            raise TypeError(f"no option {k!r}")
-    return [cls(**o) for cls, o in zip(classes, out)]
+    names = {f.name for f in dataclasses.fields(cls)}
+    return cls(**{k: kw.pop(k) for k in list(kw) if k in names})
+
+
+def _run(engine, spec, schedule, duration, output_dt_s, kw):
+    from agv_mj import engines
+    from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
+
+    kw = dict(kw)
+    model = _options(kw, ModelOptions)
+    own = {"analytic": _options(kw, AnalyticOptions)} if engine == "analytic" else {"mujoco": _options(kw, MujocoOptions)}
+    if kw:
+        raise TypeError(f"no option {sorted(kw)} of the {engine} engine or the model")
+    return engines.simulate(spec, schedule, engine=engine, model=model, **own, duration_s=duration, output_dt_s=output_dt_s)
 
 
 def analytic_run(spec, schedule=None, duration=None, *, output_dt_s=0.01, **kw):
     """The analytic engine with options given as keywords (``dt_s=``, ``v_eps_mps=`` ...)."""
-    from agv_mj.analytic.run import simulate
-    from agv_mj.formats.options import AnalyticOptions, ModelOptions
-
-    a, m = _split(kw, AnalyticOptions, ModelOptions)
-    return simulate(spec, schedule, duration_s=duration, options=a, model_options=m, output_dt_s=output_dt_s)
+    return _run("analytic", spec, schedule, duration, output_dt_s, kw)
 
 
 def mujoco_run(spec, schedule=None, duration=None, *, output_dt_s=0.01, **kw):
     """The MuJoCo engine with options given as keywords (``base=``, ``timestep_s=`` ...)."""
-    from agv_mj.formats.options import ModelOptions, MujocoOptions
-    from agv_mj.mujoco.simulator import simulate
-
-    o, m = _split(kw, MujocoOptions, ModelOptions)
-    return simulate(spec, schedule, duration_s=duration, options=o, model_options=m, output_dt_s=output_dt_s)
+    return _run("mujoco", spec, schedule, duration, output_dt_s, kw)
 
 
 def integrate_compiled(model, schedule, duration_s, *, options, output_dt_s=0.01, q0=None):
@@ -122,7 +119,7 @@ def integrate_compiled(model, schedule, duration_s, *, options, output_dt_s=0.01
     from agv_mj.analytic import compiled
     from agv_mj.analytic.integrate import resolved
 
-    cm, cs = compiled.CompiledModel(model), compiled.CompiledSchedule(model, schedule)
+    cm, cs = model.compiled, compiled.CompiledSchedule(model, schedule)
     q0 = None if q0 is None else np.asarray(q0).reshape(-1)
     t, Q = compiled.integrate(cm, cs, duration_s, resolved(model, options), output_dt_s, q0=q0)
     return t, Q[:, None, :]

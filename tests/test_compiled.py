@@ -18,10 +18,11 @@ from agv_mj.analytic import compiled
 from agv_mj.analytic.integrate import InputArrays
 from agv_mj.analytic.model import Model
 from agv_mj.analytic.run import simulate, simulate_batch
-from agv_mj.errors import EngineError
+from agv_mj.errors import EngineError, SpecError
 from agv_mj.formats.options import AnalyticOptions, ModelOptions
 from agv_mj.formats.signals import Schedule, Signal
 from agv_mj.vehicle.load import load_spec
+from agv_mj.vehicle.prepared import prepare
 
 ROOT = Path(__file__).parent.parent
 MODELS = sorted((ROOT / "models").glob("*.toml"))
@@ -144,7 +145,7 @@ def exciting_schedule(spec) -> Schedule:
 def test_whole_rk4_runs_agree(path, options):
     spec = load_spec(path)
     sched = exciting_schedule(spec)
-    run = lambda engine: simulate(spec, sched, duration_s=0.4, options=AnalyticOptions(engine=engine), model_options=options)  # noqa: E731
+    run = lambda engine: simulate(prepare(spec, options), sched, duration_s=0.4, options=AnalyticOptions(engine=engine))  # noqa: E731
     a, b = run("numpy"), run("compiled")
     assert a.names == b.names
     for col in a.names:
@@ -191,7 +192,7 @@ def test_too_many_units_for_the_compiled_engine_is_refused():
 
 def test_input_names_are_checked_before_the_compiled_run():
     spec = load_spec(ROOT / "models" / "concic2.toml")
-    with pytest.raises(EngineError, match="no driven unit of that name"):
+    with pytest.raises(SpecError, match="inputs.current_A.nope: names no driven unit"):
         simulate(spec, Schedule(current_A={"nope": Signal.constant(1.0)}))
-    with pytest.raises(EngineError):
+    with pytest.raises(SpecError, match="inputs.steer_rad.left: names no steered unit"):
         InputArrays(Model(spec), [Schedule(steer_rad={"left": Signal.constant(1.0)})])

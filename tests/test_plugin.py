@@ -17,10 +17,10 @@ from agv_mj.formats.options import ModelOptions, MujocoOptions
 from agv_mj.mujoco import plugin
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.mujoco.build import add_wheel_law_plugin, build_spec
-from agv_mj.mujoco.law import law_parameters
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.studies import sweep as sweeps
 from agv_mj.vehicle.load import load_spec
+from agv_mj.vehicle.prepared import prepare
 from helpers import analytic_run, mujoco_run
 
 MODELS = Path(__file__).parent.parent / "models"
@@ -32,21 +32,22 @@ CASES = [
 
 
 def _inputs(sim, spec, steps):
-    return sim.controls(spec.inputs, np.arange(steps + 1) * sim.model.opt.timestep)
+    c = sim.controls(spec.inputs, np.arange(steps + 1) * sim.model.opt.timestep)
+    return c.ctrl, c.ideal
 
 
 @pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
 def test_plugin_equals_python_reference_at_every_step(name, opts, model):
     spec = load_spec(MODELS / f"{name}.toml")
-    sp = Simulator(spec, options=replace(opts, force_law="plugin"), model_options=model)
-    sy = Simulator(spec, options=replace(opts, force_law="python"), model_options=model)
+    sp = Simulator(prepare(spec, model), options=replace(opts, force_law="plugin"))
+    sy = Simulator(prepare(spec, model), options=replace(opts, force_law="python"))
     dp, dy = sp.initial_data(), sy.initial_data()
     ctrl, ideal = _inputs(sp, spec, 3000)
     with sy.stepping():
         for step in range(3000):
             for sim, d in ((sp, dp), (sy, dy)):
                 d.ctrl[:] = ctrl[step]
-                sim.set_ideal(sim.model, ideal[step])
+                sim.forks.set(sim.model, ideal[step])
                 sim.step(d)
             assert np.array_equal(dp.qpos, dy.qpos) and np.array_equal(dp.qvel, dy.qvel), f"step {step}: max |plugin - python| = {np.max(np.abs(dp.qvel - dy.qvel)):.3g}"
     if opts.load == "contact":
@@ -58,10 +59,10 @@ def test_plugin_equals_python_reference_at_every_step(name, opts, model):
 def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     """The whole run in mujoco.rollout chunks gives the trace of the per-step loop bit for bit, and so does the Python law."""
     spec = load_spec(MODELS / f"{name}.toml")
-    sim = Simulator(spec, options=opts, model_options=model)
+    sim = Simulator(prepare(spec, model), options=opts)
     fast = sim.run(spec.inputs, 1.5)
     ref = sim.run(spec.inputs, 1.5, reference=True)
-    py = Simulator(spec, options=replace(opts, force_law="python"), model_options=model).run(spec.inputs, 1.5)
+    py = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, 1.5)
     for col in ref.names:
         assert np.array_equal(fast[col], ref[col]), col
         assert np.array_equal(py[col], ref[col]), col
@@ -72,7 +73,7 @@ def _run(sim, spec, steps=1500):
     ctrl, ideal = _inputs(sim, spec, steps)
     for k in range(steps):
         d.ctrl[:] = ctrl[k]
-        sim.set_ideal(sim.model, ideal[k])
+        sim.forks.set(sim.model, ideal[k])
         sim.step(d)
     return d
 
@@ -96,16 +97,16 @@ def test_copy_and_reset_carry_the_plugin_state():
     for k in range(500, 1000):
         for x in (d, c):
             x.ctrl[:] = ctrl[k]
-            sim.set_ideal(sim.model, ideal[k])
+            sim.forks.set(sim.model, ideal[k])
             sim.step(x)
     assert np.array_equal(c.qpos, d.qpos) and np.array_equal(c.plugin_state, d.plugin_state)
     mujoco.mj_resetData(sim.model, d)
-    np.testing.assert_array_equal(d.plugin_state, sim.law.F_static)
+    np.testing.assert_array_equal(d.plugin_state, sim.constants.F_static)
 
 
 def test_rollout_two_threads_equals_sequential_stepping():
     spec = load_spec(MODELS / "concic3.toml")
-    sim = Simulator(spec, model_options=ModelOptions(steering="servo"))
+    sim = Simulator(prepare(spec, ModelOptions(steering="servo")))
     m = sim.model
     d0 = sim.initial_data()
     sk = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -142,7 +143,7 @@ duration_s = 0.3
     design = sweeps.load_design(sw_file)
     assert design.n == 4
     specs = [design.build(design.variant(i))[0] for i in range(design.n)]
-    mb = mujoco_batch(specs, [s.inputs for s in specs], 0.3, threads=2)
+    mb = mujoco_batch(specs, [s.inputs for s in specs], 0.3, workers=2)
     ab = analytic_batch(specs, [s.inputs for s in specs], 0.3)
     for spec, m_tr, a_tr in zip(specs, mb, ab):
         ref = mujoco_run(spec, None, 0.3)
@@ -172,7 +173,7 @@ def test_analytic_batch_of_inputs_matches_single_runs():
 def _spec_with(config_edit, instance=0):
     spec = load_spec(MODELS / "concic2.toml")
     ms = build_spec(spec)
-    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05, regularisation="compact")
+    add_wheel_law_plugin(ms, spec, MujocoOptions(timestep_s=5e-4))
     cfg = dict(ms.plugins[instance].config)
     config_edit(cfg)
     ms.plugins[instance].config = cfg  # (reading body.plugin.config segfaults: spec.plugins[i])
@@ -225,7 +226,7 @@ def test_instance_on_the_world_or_on_a_body_that_is_no_wheel_is_refused():
 def test_radius_and_spin_inertia_are_read_from_the_model():
     spec = load_spec(MODELS / "concic2.toml")
     ms = build_spec(spec)
-    add_wheel_law_plugin(ms, spec, law_parameters(spec, 5e-4), load="prescribed", v_eps_mps=0.05, regularisation="compact")
+    add_wheel_law_plugin(ms, spec, MujocoOptions(timestep_s=5e-4))
     ms.geom("left_collision").size = [0.1, 0, 0]  # a wheel made larger in the model: the law follows it
     m = ms.compile()
     from agv_mj.mujoco.law import WheelLaw
@@ -254,7 +255,7 @@ def test_exported_scene_is_the_engine_model_bit_for_bit(tmp_path, name, opts):
     text = out.read_text()
     assert "agv_mj.wheel_law" in text and 'class="agv_visual"' in text and 'class="agv_collision"' in text and '<key name="home"' in text
     m = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))  # the plugin is registered in this process
-    sim = Simulator(load_spec(MODELS / f"{name}.toml"), options=MujocoOptions(**opts), model_options=ModelOptions(steering="servo"))
+    sim = Simulator(prepare(load_spec(MODELS / f"{name}.toml"), ModelOptions(steering="servo")), options=MujocoOptions(**opts))
     d1, d2 = mujoco.MjData(m), sim.initial_data()
     mujoco.mj_resetDataKeyframe(m, d1, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home"))
     mujoco.mj_forward(m, d1)

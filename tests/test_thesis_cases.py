@@ -66,7 +66,7 @@ def concic3_4A():
 def test_concic3_4A_yaw_rate_error_is_small_after_the_steering_step(concic3_4A):
     """Issue: yaw-rate max error under 5 % of the signal's range with ideal steering in both engines (74 % with a servo in MuJoCo only)."""
     res = concic3_4A
-    assert res.case.model_options.steering == "ideal"
+    assert res.case.model.steering == "ideal"
     r_a = res.analytic["r_radps"]
     err = np.max(np.abs(r_a - res.mujoco["r_radps"]))
     assert err < 0.05 * np.ptp(r_a)

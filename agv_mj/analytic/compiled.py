@@ -285,3 +285,27 @@ def signal_value(sig, t: float) -> float:
     keep: list = []
     s = _signal(sig, keep)
     return lib().agv_signal_value(C.byref(s), float(t))
+
+
+class HeldSchedule(CompiledSchedule):
+    """Constant inputs changed in place between calls (a plant's control period): one C structure for a whole run.
+
+    Each steered unit's angle and each driven unit's current is a constant
+    signal whose value :meth:`hold` sets; the other units have none.
+    """
+
+    def __init__(self, model):
+        arr = model.arr
+        held = Schedule(
+            steer_rad={nm: S.Signal.constant(0.0) for nm, st in zip(model.names, arr.is_steered) if st},
+            current_A={nm: S.Signal.constant(0.0) for nm, dr in zip(model.names, arr.is_driven) if dr},
+        )
+        super().__init__(model, held)
+        self._steered, self._driven = np.flatnonzero(arr.is_steered), np.flatnonzero(arr.is_driven)
+
+    def hold(self, steer: np.ndarray, current: np.ndarray) -> None:
+        """Hold steering angles and currents ``(n,)`` (spec order) until the next call."""
+        for i in self._steered:
+            self._arrays["steer_rad"][i].p[0] = float(steer[i])
+        for i in self._driven:
+            self._arrays["current_A"][i].p[0] = float(current[i])

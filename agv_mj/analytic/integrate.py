@@ -16,10 +16,7 @@ class InputArrays:
 
     def __init__(self, model, schedules: list):
         for sch in schedules:
-            for group, mask, what in (("current_A", model.is_driven, "driven"), ("voltage_V", model.is_driven, "driven"), ("steer_rad", model.is_steered, "steered")):
-                for name in getattr(sch, group):
-                    if name not in model.names or not mask[model.names.index(name)]:
-                        raise EngineError(f"inputs.{group}.{name}: no {what} unit of that name; {what} units: {', '.join(n for n, k in zip(model.names, mask) if k) or '(none)'}")
+            model.vehicle.check_schedule(sch)  # the one input check of both engines
         self.model = model
         self.schedules = schedules
         self.has_voltage = any(s.voltage_V for s in schedules)
@@ -86,11 +83,11 @@ def _dp_step(f, t, q, dt):
 
 def resolved(model, options: AnalyticOptions) -> AnalyticOptions:
     """``options`` with the step chosen (the longest stable one) where none was given; a given RK4 step beyond the limit is refused."""
+    v = model.vehicle
     if options.dt_s is None:
-        rate = stability.stiffest_rate(model.arr, model.opt)
-        return replace(options, dt_s=stability.auto_step(rate, stability.RK4_LIMIT) if options.method == "rk4" else stability.BASE_STEP_S)
+        return replace(options, dt_s=v.stable_step(stability.RK4_LIMIT) if options.method == "rk4" else stability.BASE_STEP_S)
     if options.method == "rk4" and options.check_step:
-        problem = stability.check_step(options.dt_s, stability.stiffest_rate(model.arr, model.opt), stability.RK4_LIMIT, "dt_s")
+        problem = v.step_problem(options.dt_s, stability.RK4_LIMIT, "dt_s")
         if problem:
             raise EngineError(problem + ", or the adaptive rk45")
     return options

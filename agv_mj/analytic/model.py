@@ -35,12 +35,15 @@ steers by its effective angle ``atan(cos(lambda) tan(delta))``.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
+from agv_mj.analytic.compiled import CompiledModel
 from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import GRAVITY_MPS2, VehicleSpec
 from agv_mj.vehicle import loads, wheel_law
-from agv_mj.vehicle.arrays import VehicleArrays
+from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 from agv_mj.vehicle.mass import mass_matrix, partials
 
 # Index of the first few state entries.
@@ -49,17 +52,28 @@ NBODY = 8
 
 
 class Model:
-    """The spec's arrays (:class:`VehicleArrays`) and the right-hand side, vectorised over a batch ``B``."""
+    """A prepared vehicle's right-hand side, vectorised over a batch ``B``.
 
-    def __init__(self, spec: VehicleSpec, *, options: ModelOptions = ModelOptions()):
-        self.spec = spec
-        self.opt = options
-        self.arr = a = VehicleArrays(spec, options)
+    ``vehicle``: a :class:`~agv_mj.vehicle.prepared.PreparedVehicle` (its arrays
+    and load-transfer matrix are used, not rebuilt), or a spec prepared here
+    under ``options``.
+    """
+
+    def __init__(self, vehicle: PreparedVehicle | VehicleSpec, *, options: ModelOptions | None = None):
+        self.vehicle = v = prepare(vehicle, options)
+        self.spec = v.spec
+        self.opt = v.model
+        self.arr = a = v.arrays
         self.n, self.nsw, self.names = a.n, a.nsw, a.names
         self.is_driven, self.is_steered, self.is_caster = a.is_driven, a.is_steered, a.is_caster
-        self.dynamic = spec.load.model == "dynamic"
-        self.P_transfer = loads.transfer_matrix(spec) if self.dynamic else None
+        self.dynamic = v.dynamic_loads
+        self.P_transfer = v.transfer_matrix
         self.nstate = NBODY + 2 * a.nsw
+
+    @cached_property
+    def compiled(self):
+        """The compiled engine's structure of this model (built once, on first use)."""
+        return CompiledModel(self)
 
     def initial_state(self, batch: int | None = None) -> np.ndarray:
         """At rest at the origin, casters at their initial angles; shape ``(nstate,)`` or ``(batch, nstate)``."""

@@ -8,14 +8,14 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 import numpy as np
 
 from agv_mj.errors import EngineError
-from agv_mj.formats.options import AnalyticOptions, ModelOptions, run_problems
+from agv_mj.formats.options import AnalyticOptions, run_problems
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import UNIT_COLUMNS, Trace
-from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.analytic import compiled
 from agv_mj.analytic.integrate import InputArrays, integrate, resolved
 from agv_mj.analytic.model import IP, IPHI, IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.vehicle.load import run_inputs
+from agv_mj.vehicle.prepared import prepare
 
 
 def _trace(model: Model, t, Q, per: dict, meta) -> Trace:
@@ -29,7 +29,7 @@ COMPILED_OUTPUTS = ("slip_rad", "F_lat_N", "F_long_N", "F_z_N", "omega_radps", "
 
 def compiled_run(model: Model, schedule: Schedule, duration_s: float, options: AnalyticOptions, output_dt_s: float, progress=None) -> Trace:
     """One run on the compiled engine (:mod:`agv_mj.analytic.compiled`)."""
-    cm, cs = compiled.CompiledModel(model), compiled.CompiledSchedule(model, schedule)
+    cm, cs = model.compiled, compiled.CompiledSchedule(model, schedule)
     t, Q = compiled.integrate(cm, cs, duration_s, options, output_dt_s, progress=progress)
     out = compiled.trace_outputs(cm, cs, t, Q)
     per = {c: out[:, k, :] for k, c in enumerate(COMPILED_OUTPUTS)}
@@ -52,59 +52,58 @@ def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.nd
     return _trace(model, t, Q, per, meta)
 
 
-def simulate(
-    spec: VehicleSpec,
-    schedule: Schedule | None = None,
-    *,
-    duration_s: float | None = None,
-    options: AnalyticOptions = AnalyticOptions(),
-    model_options: ModelOptions = ModelOptions(),
-    output_dt_s: float = 0.01,
-    progress=None,
-) -> Trace:
-    """Run one vehicle from rest; returns a :class:`~agv_mj.formats.trace.Trace`.
+def model_of(vehicle) -> Model:
+    """The analytic model of a prepared vehicle (built once per vehicle, kept with it)."""
+    vehicle = prepare(vehicle)
+    return vehicle.memo("analytic.model", lambda: Model(vehicle))
+
+
+def simulate(vehicle, schedule: Schedule | None = None, *, duration_s: float | None = None, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, progress=None) -> Trace:
+    """Run a prepared vehicle from rest; returns a :class:`~agv_mj.formats.trace.Trace`.
 
     ``schedule`` defaults to the spec's own ``[inputs]`` (all inputs 0 when it
     has none); ``duration_s`` to the schedule's.
     """
-    schedule, duration_s = run_inputs(spec, schedule, duration_s)
-    model = Model(spec, options=model_options)
+    model = model_of(vehicle)
+    schedule, duration_s = run_inputs(model.spec, schedule, duration_s)
+    model.vehicle.check_schedule(schedule)  # the one input check of both engines
     options = resolved(model, options)
     problems = run_problems(duration_s, output_dt_s, options.dt_s if options.method == "rk4" else None)
     if problems:
         raise EngineError("; ".join(problems))
-    inputs = InputArrays(model, [schedule])  # checks the inputs' names against the model
     if options.engine == "compiled":
         return compiled_run(model, schedule, duration_s, options, output_dt_s, progress)
+    inputs = InputArrays(model, [schedule])
     t, Q = integrate(model, inputs, duration_s, options=options, output_dt_s=output_dt_s, progress=progress)
     return trace_from_states(model, inputs, t, Q[:, 0, :], {"dt_s": options.dt_s, "method": options.method, "engine": "numpy"})
 
 
-def simulate_batch(
-    specs, schedules, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), model_options: ModelOptions = ModelOptions(), output_dt_s: float = 0.01, progress=None, workers: int | None = None
-) -> list[Trace]:
-    """One trace per ``(spec, schedule)``.
+def simulate_batch(vehicles, schedules, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, progress=None, workers: int | None = None) -> list[Trace]:
+    """One trace per prepared ``(vehicle, schedule)``.
 
     Compiled: each run is one call into C, on ``workers`` threads (default:
     the machine's cores; ctypes releases the GIL). numpy: variants sharing one
     vehicle run as one vectorised batch, others one after another.
     """
-    traces: list[Trace | None] = [None] * len(specs)
+    traces: list[Trace | None] = [None] * len(vehicles)
     groups: dict[int, list[int]] = {}
-    reps: list[VehicleSpec] = []
-    for k, s in enumerate(specs):
+    reps: list = []
+    for k, v in enumerate(prepare(v) for v in vehicles):
         for g, rep in enumerate(reps):
-            if rep == s:
+            if rep.spec == v.spec and rep.model == v.model:
                 groups[g].append(k)
                 break
         else:
-            reps.append(s)
+            reps.append(v)
             groups[len(reps) - 1] = [k]
-    models = {g: Model(reps[g], options=model_options) for g in groups}
+    models = {g: model_of(reps[g]) for g in groups}
+    for g, idx in groups.items():
+        for k in idx:
+            models[g].vehicle.check_schedule(schedules[k])  # name checks before any run starts
     if options.engine == "compiled":
         jobs = [(models[g], resolved(models[g], options), k) for g, idx in groups.items() for k in idx]
-        for m, _, k in jobs:
-            InputArrays(m, [schedules[k]])  # name checks before any thread starts
+        for m in models.values():
+            m.compiled  # noqa: B018 - built once, before the threads share it
         done = 0
         with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
             futures = {pool.submit(compiled_run, m, schedules[k], duration_s, o, output_dt_s): k for m, o, k in jobs}
@@ -112,7 +111,7 @@ def simulate_batch(
                 traces[futures[fut]] = fut.result()
                 done += 1
                 if progress is not None:
-                    progress(done / len(specs))
+                    progress(done / len(vehicles))
         return traces
     done = 0
     for g, idx in groups.items():
@@ -123,5 +122,5 @@ def simulate_batch(
             traces[k] = trace_from_states(model, InputArrays(model, [schedules[k]]), t, Q[:, b, :])
         done += len(idx)
         if progress is not None:
-            progress(done / len(specs))
+            progress(done / len(vehicles))
     return traces

@@ -89,8 +89,8 @@ def analytic(files=DEFAULT_FILES, *, batch: int = 1024, steps: int = 200, rounds
         spec = load_spec(file)
         sched = spec.inputs or Schedule()
         bare_sim, plug_sim, dt = simulators(spec)
-        model = Model(spec)
-        cm, cs = compiled.CompiledModel(model), compiled.CompiledSchedule(model, sched)
+        model = Model(bare_sim.vehicle)
+        cm, cs = model.compiled, compiled.CompiledSchedule(model, sched)
         mj_steps = steps * 50
         run_s = mj_steps * dt  # the compiled single run covers as many steps as MuJoCo's measurement
         batch_s = max(steps * dt, 0.2)  # each vehicle of the batch: at least 0.2 s, as a sweep runs whole manoeuvres

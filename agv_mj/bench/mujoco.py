@@ -14,6 +14,7 @@ from agv_mj.bench import CASES, MODELS
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import MujocoOptions
 from agv_mj.formats.signals import Schedule
+from agv_mj.vehicle.prepared import prepare
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import load_spec
 
@@ -29,17 +30,18 @@ def bench_inputs(spec) -> Schedule:
 
 def apply_inputs(sim: Simulator, d, schedule: Schedule, t: float) -> None:
     """Hold the inputs of ``schedule`` at time ``t`` (controls, ideal steering angles)."""
-    ctrl, ideal = sim.controls(schedule, np.array([t]))
-    d.ctrl[:] = ctrl[0]
-    sim.set_ideal(sim.model, ideal[0])
+    c = sim.controls(schedule, np.array([t]))
+    d.ctrl[:] = c.ctrl[0]
+    sim.forks.set(sim.model, c.ideal[0])
 
 
 def simulators(spec, base: str = "planar") -> tuple[Simulator, Simulator, float]:
     """``(bare, plugin, dt)``: the model without and with the native law at the longest stable of 0.5, 0.25, 0.125 ms."""
+    vehicle = prepare(spec)
     for dt in (5e-4, 2.5e-4, 1.25e-4):
         try:
             opts = MujocoOptions(base=base, timestep_s=dt, load="contact" if base == "free" else "prescribed")
-            return Simulator(spec, options=replace(opts, force_law="python")), Simulator(spec, options=opts), dt
+            return Simulator(vehicle, options=replace(opts, force_law="python")), Simulator(vehicle, options=opts), dt
         except EngineError:
             continue
     raise EngineError(f"{spec.source}: no MuJoCo step down to 0.125 ms is stable")
@@ -201,7 +203,7 @@ def comparer() -> dict:
         c = load_case(p)
         for fl in ("python", "plugin"):
             t0 = time.perf_counter()
-            simulate(c.spec, c.schedule, duration_s=c.duration_s, options=replace(c.mujoco, force_law=fl), model_options=c.model_options)
+            simulate(c.vehicle, c.schedule, duration_s=c.duration_s, options=replace(c.mujoco, force_law=fl))
             tot[fl] += time.perf_counter() - t0
     print(f"comparer, MuJoCo half of {len(cases)} thesis cases: python callback {tot['python']:.2f} s, plugin {tot['plugin']:.2f} s ({tot['python'] / tot['plugin']:.1f}x)")
     return tot

@@ -10,6 +10,7 @@ task as a share of the task's time.
 
 from __future__ import annotations
 
+from agv_mj.formats.options import ENGINE_NAMES
 import tempfile
 import time
 from pathlib import Path
@@ -43,12 +44,12 @@ def sweep_bench(tasks: int = 8, chunk: int = 32, duration_s: float = 2.0) -> dic
         ray = backends.ray_init(None, 2, temp_dir=None)
         try:
             warm = {k: all_tasks[k] for k in list(all_tasks)[:2]}
-            backends.run_ray(str(f), design.sha256, warm, ("analytic", "mujoco"), 2, lambda *a: None)
+            backends.run_ray(str(f), design.sha256, warm, ENGINE_NAMES, 2, lambda *a: None)
             runs = {}
             for inflight in (1, 2):
                 walls, computes = [], []
                 t0 = time.perf_counter()
-                backends.run_ray(str(f), design.sha256, all_tasks, ("analytic", "mujoco"), 2, lambda t, rows, c, w: (computes.append(c), walls.append(w)), max_in_flight=inflight)
+                backends.run_ray(str(f), design.sha256, all_tasks, ENGINE_NAMES, 2, lambda t, rows, c, w: (computes.append(c), walls.append(w)), max_in_flight=inflight)
                 runs[inflight] = (time.perf_counter() - t0, np.array(walls), np.array(computes))
         finally:
             ray.shutdown()

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 def register(sub) -> None:
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
-    b.add_argument("engine", choices=["analytic", "mujoco", "sweep"], help="what to measure: an engine, or sweeps on Ray (needs the ray extra)")
+    b.add_argument("what", choices=["analytic", "mujoco", "sweep"], help="what to measure: an engine, or sweeps on Ray (needs the ray extra)")
     b.add_argument("--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)")
     b.add_argument("--batch", type=int, default=1024, help="batch size of the analytic benchmark (default: 1024)")
     b.add_argument("--steps", type=int, default=200, help="steps per measurement (default: 200; MuJoCo: 50 times as many)")
@@ -21,20 +21,30 @@ def run(args) -> int:
     bad = [Problem("command line", flag, v, "must be >= 1") for flag, v in (("--batch", args.batch), ("--steps", args.steps), ("--tasks", args.tasks), ("--chunk", args.chunk)) if v < 1]
     if bad:
         raise SpecError(bad)
-    if args.engine == "sweep":
-        from agv_mj.bench.sweep import sweep_bench
-
-        sweep_bench(tasks=args.tasks, chunk=args.chunk)
-    elif args.engine == "analytic":
-        from agv_mj.bench.analytic import DEFAULT_FILES, analytic
-
-        analytic(tuple(args.file or DEFAULT_FILES), batch=args.batch, steps=args.steps)
-    else:
-        from agv_mj.bench import mujoco as bm
-
-        bm.mujoco_models(steps=args.steps * 50)
-        bm.runner_costs()
-        bm.rollout_threads()
-        if args.comparer:
-            bm.comparer()
+    BENCHES[args.what](args)
     return 0
+
+
+def _sweep(args) -> None:
+    from agv_mj.bench.sweep import sweep_bench
+
+    sweep_bench(tasks=args.tasks, chunk=args.chunk)
+
+
+def _analytic(args) -> None:
+    from agv_mj.bench.analytic import DEFAULT_FILES, analytic
+
+    analytic(tuple(args.file or DEFAULT_FILES), batch=args.batch, steps=args.steps)
+
+
+def _mujoco(args) -> None:
+    from agv_mj.bench import mujoco as bm
+
+    bm.mujoco_models(steps=args.steps * 50)
+    bm.runner_costs()
+    bm.rollout_threads()
+    if args.comparer:
+        bm.comparer()
+
+
+BENCHES = {"analytic": _analytic, "mujoco": _mujoco, "sweep": _sweep}  # what `agv-mj bench WHAT` measures

@@ -29,7 +29,8 @@ def run(args) -> int:
 
     from agv_mj.errors import Problem
     from agv_mj.formats.files import check_output, require_outputs, write_text
-    from agv_mj.mujoco.export import SCENE, mjcf_files
+    from agv_mj.api import mjcf
+    from agv_mj.mujoco.export import SCENE
     from agv_mj.vehicle.load import load_spec
 
     out = Path(args.output)
@@ -40,7 +41,7 @@ def run(args) -> int:
         check_output(scene, flag="--scene", suffixes=(".xml",), inputs=[args.file, args.output]),
         same,
     )
-    files = mjcf_files(load_spec(args.file), read_options(MujocoOptions, args), force_law=args.law, model_options=read_options(ModelOptions, args, base=EXPORT_MODEL))
+    files = mjcf(load_spec(args.file), mujoco=read_options(MujocoOptions, args), model=read_options(ModelOptions, args, base=EXPORT_MODEL), force_law=args.law)
     (robot_name, robot), scene_text = next((k, v) for k, v in files.items() if k != SCENE), files[SCENE]
     include = os.path.relpath(out.resolve(), scene.resolve().parent)
     write_text(out, robot)

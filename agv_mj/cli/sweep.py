@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from agv_mj.formats.options import ENGINE_NAMES
 import argparse
 
 from agv_mj.cli.options import shipped
@@ -11,7 +12,7 @@ def register(sub) -> None:
     w = sub.add_parser("sweep", help="run a sweep's variants on both engines in tasks (local threads or Ray); rows to Parquet as tasks finish")
     w.add_argument("sweep", type=shipped("sweeps"), help="sweep TOML, or the name of a shipped sweep (agv-mj models)")
     w.add_argument("-o", "--output", required=True, help="results table (.parquet, or .csv)")
-    w.add_argument("--engine", default="both", choices=["both", "analytic", "mujoco"], help="which engines (default: both)")
+    w.add_argument("--engine", default="both", choices=["both", *ENGINE_NAMES], help="which engines (default: both)")
     w.add_argument("--backend", default="local", choices=["local", "ray"], help="local threads (default) or Ray (pip install 'agv-mj[ray]')")
     w.add_argument("--address", help="Ray cluster to join (default: start a local one on the loopback interface)")
     w.add_argument("--workers", type=int, default=2, help="concurrent tasks: local threads, or a local Ray's CPUs (default: 2)")
@@ -44,7 +45,7 @@ def run(args) -> int:
     design = load_design(args.sweep)
     if args.chunk is not None:
         design = replace(design, file=replace(design.file, sweep=replace(design.file.sweep, chunk=args.chunk)))
-    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
+    engines = ENGINE_NAMES if args.engine == "both" else (args.engine,)
     print(f"{design.n} variants x {len(engines)} engine(s), {design.duration_s:g} s each, {len(design.tasks())} tasks of {design.chunk} on {args.backend}")
     parquet = args.output.endswith(".parquet")
     target = args.output if parquet else args.output + ".parquet"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from agv_mj.formats.options import ENGINE_NAMES
 
 def register(sub) -> None:
     p = sub.add_parser("sweep-plot", help="figure of a sweep's results: a metric over two parameters, and the engines' disagreement")
@@ -10,7 +11,7 @@ def register(sub) -> None:
     p.add_argument("--x", help="parameter on the x axis (default: the first varied)")
     p.add_argument("--y", help="parameter on the y axis (default: the second varied)")
     p.add_argument("--metric", default="final_yaw_rad", help="metric shown (default: final_yaw_rad)")
-    p.add_argument("--engine", default="mujoco", choices=["analytic", "mujoco"], help="whose metric (default: mujoco)")
+    p.add_argument("--engine", default="mujoco", choices=list(ENGINE_NAMES), help="whose metric (default: mujoco)")
     p.set_defaults(func=run)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from agv_mj.cli.options import shipped
+from agv_mj.formats.options import ENGINE_NAMES as NAMES
 
 
 def register(sub) -> None:
@@ -10,7 +11,7 @@ def register(sub) -> None:
     t.add_argument("file", type=shipped("models"), help="vehicle TOML file, or the name of a shipped vehicle (agv-mj models)")
     t.add_argument("path", type=shipped("paths"), help="path TOML file, or the name of a shipped path (paths/*.toml)")
     t.add_argument("--speed", type=float, metavar="V", help="cruise speed [m/s]: scales the path's speed profile (default: the path's)")
-    t.add_argument("--engine", default="both", choices=["analytic", "mujoco", "both"], help="which engine (default: both)")
+    t.add_argument("--engine", default="both", choices=[*NAMES, "both"], help="which engine (default: both)")
     t.add_argument("--json", metavar="OUT.json", help="write the metrics as JSON")
     t.add_argument("--plot", metavar="OUT.png", help="write a figure: the paths and the cross-track errors")
     t.add_argument("--save", metavar="OUT.rrd", help="write a Rerun recording: the reference path and both vehicles")
@@ -32,22 +33,23 @@ def run(args) -> int:
         check_output(args.plot, flag="--plot", suffixes=(".png", ".svg", ".pdf"), inputs=inputs),
         check_output(args.save, flag="--save", suffixes=(".rrd",), inputs=inputs),
     )
-    from agv_mj.analytic.model import Model
+    from agv_mj.analytic.run import model_of
+    from agv_mj.api import prepare
     from agv_mj.control.linear import closed_loop_eigenvalues
     from agv_mj.control.reference import load_path, reference_of
     from agv_mj.control.run import compare_runs, track
-    from agv_mj.vehicle.load import load_spec
 
-    spec = load_spec(args.file)
+    vehicle = prepare(args.file)
+    spec = vehicle.spec
     path = load_path(args.path)
     ref = reference_of(path, args.speed)
-    engines = ("analytic", "mujoco") if args.engine == "both" else (args.engine,)
-    lam = closed_loop_eigenvalues(Model(spec), ref.plan.cruise_mps)
+    engines = NAMES if args.engine == "both" else (args.engine,)
+    lam = closed_loop_eigenvalues(model_of(vehicle), ref.plan.cruise_mps)
     print(f"{spec.name} on {path.path.name} at {ref.plan.cruise_mps:g} m/s ({path.length_m:.3g} m, {ref.duration_s:.4g} s)")
     print("closed-loop eigenvalues at cruise (analytic model, 1/s): " + ", ".join(_c(x) for x in lam[:6]) + (" ..." if len(lam) > 6 else ""))
     runs = {}
     for e in engines:
-        runs[e] = r = track(spec, ref, e)
+        runs[e] = r = track(vehicle, ref, e)
         m = r.metrics()
         print(
             f"  {e:<8} cross-track RMS {m['cross_track_rms_m'] * 1e3:.3f} mm, max {m['cross_track_max_m'] * 1e3:.3f} mm; "
@@ -69,7 +71,7 @@ def run(args) -> int:
     if args.save:
         from agv_mj.view.tracking import write_recording
 
-        atomic_write(args.save, lambda tmp: write_recording(spec, ref, runs, tmp))
+        atomic_write(args.save, lambda tmp: write_recording(vehicle, ref, runs, tmp))
         print(f"wrote {args.save}")
     diverged = any(r.time_s[-1] < ref.duration_s for r in runs.values())
     return 1 if diverged else 0

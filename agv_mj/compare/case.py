@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
 
 from agv_mj.errors import Problem, SpecError
@@ -13,6 +14,7 @@ from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import BODY_COLUMNS, UNIT_COLUMNS
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.vehicle.load import check_inputs_for, load_spec_with, schedule_in_iso
+from agv_mj.vehicle.prepared import PreparedVehicle
 
 
 @dataclass(frozen=True)
@@ -28,12 +30,17 @@ class Case:
     name = property(lambda self: self.file.case.name)
     description = property(lambda self: self.file.case.description)
     output_dt_s = property(lambda self: self.file.case.output_dt_s)
-    model_options = property(lambda self: self.file.model)
+    model = property(lambda self: self.file.model)
     analytic = property(lambda self: self.file.analytic)
     mujoco = property(lambda self: self.file.mujoco)
     signals = property(lambda self: self.file.signals)
     final_pose = property(lambda self: self.file.final_pose)
     checks = property(lambda self: self.file.checks)
+
+    @cached_property
+    def vehicle(self) -> PreparedVehicle:
+        """The case's vehicle prepared under its ``[model]`` options, once for every run of the case."""
+        return PreparedVehicle(self.spec, self.file.model)
 
     def variant_schedules(self) -> dict:
         """The variants' schedules in ISO 8855 (written in the vehicle file's frame, like ``[inputs]``)."""

@@ -13,18 +13,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from agv_mj.analytic import run as analytic_run
+from agv_mj import engines
 from agv_mj.compare.budget import Budget, pose_budget, signal_budgets
 from agv_mj.compare.case import Case
 from agv_mj.compare.claims import CheckResult, run_check
 from agv_mj.compare.metrics import SignalResult, final_pose_errors, on_time_base, signal_errors
 from agv_mj.formats.trace import Trace
-from agv_mj.mujoco import build, simulator as mujoco_run
 
 REFINEMENTS = (1, 2, 4)  # MuJoCo runs at h / k
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Result:
     case: Case
     analytic: Trace
@@ -69,14 +68,12 @@ class Result:
 
 
 def run_analytic(case: Case, schedule=None) -> Trace:
-    return analytic_run.simulate(
-        case.spec, schedule or case.schedule, duration_s=case.duration_s, options=case.analytic, model_options=case.model_options, output_dt_s=case.output_dt_s
-    )
+    return engines.simulate(case.vehicle, schedule or case.schedule, engine="analytic", analytic=case.analytic, duration_s=case.duration_s, output_dt_s=case.output_dt_s)
 
 
 def mujoco_step(case: Case) -> float:
     """The case's MuJoCo step (given, or the longest stable one)."""
-    return build.resolved(case.spec, case.mujoco, case.model_options).timestep_s
+    return engines.step_s(case.vehicle, engine="mujoco", mujoco=case.mujoco)
 
 
 def run_mujoco(case: Case, schedule=None, *, timestep_s: float | None = None) -> Trace:
@@ -84,9 +81,7 @@ def run_mujoco(case: Case, schedule=None, *, timestep_s: float | None = None) ->
     opts = case.mujoco
     if timestep_s is not None:
         opts = replace(opts, timestep_s=timestep_s, tau_slip_s=None if opts.tau_slip_s is None else opts.tau_slip_s * timestep_s / mujoco_step(case))
-    return mujoco_run.simulate(
-        case.spec, schedule or case.schedule, duration_s=case.duration_s, options=opts, model_options=case.model_options, output_dt_s=case.output_dt_s
-    )
+    return engines.simulate(case.vehicle, schedule or case.schedule, engine="mujoco", mujoco=opts, duration_s=case.duration_s, output_dt_s=case.output_dt_s)
 
 
 def compare(case: Case) -> Result:
@@ -105,13 +100,15 @@ def compare(case: Case) -> Result:
     bounds = signal_errors(bounded, a, ms[0])
     checks = []
     for c in case.checks:
-        for i, engine in enumerate(("analytic", "mujoco")):
+        for i, engine in enumerate(engines.NAMES):
             if c.engines in ("both", engine):
                 traces = {"": (a, ms[0])[i], **{n: v[i] for n, v in variants.items()}}
                 checks.append(run_check(c, traces, engine))
     dpos, dyaw = final_pose_errors(a, ms[0])
-    secs = {"analytic": t1 - t0, "mujoco": t2 - t1, "variants": t3 - t2}
-    return Result(case, a, ms[0], tuple(ms[1:]), budgets, pose, bounds, tuple(checks), dpos, dyaw, secs, variants)
+    return Result(
+        case=case, analytic=a, mujoco=ms[0], refined=tuple(ms[1:]), budgets=budgets, pose=pose, bounds=bounds, checks=tuple(checks),
+        final_position_m=dpos, final_yaw_rad=dyaw, seconds={"analytic": t1 - t0, "mujoco": t2 - t1, "variants": t3 - t2}, variants=variants,
+    )
 
 
 def convergence_rows(result: Result, signals=("u_mps", "r_radps")) -> list[dict]:

@@ -53,7 +53,7 @@ class InverseDynamics:
     def __init__(self, model: Model, weights=None, outputs=None):
         self.model = model
         spec = model.spec
-        self.cm = compiled.CompiledModel(model) if compiled.available() else None
+        self.cm = model.compiled if compiled.available() else None
         fixed = [u for u in spec.units if u.kind == "driving"]
         self.x_P = float(np.mean([u.position_m[0] for u in fixed])) if fixed else 0.0
         self.fixed = fixed

@@ -25,14 +25,14 @@ import numpy as np
 from agv_mj.analytic import compiled
 from agv_mj.analytic.model import IP, IPHI, IR, IU, IV, IX, NBODY, Model
 from agv_mj.control.inverse import InverseDynamics
-from agv_mj.control.plants import AnalyticPlant
+from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.control.reference import reference_of
 from agv_mj.control.tracker import Gains, Tracker
 from agv_mj.formats.path import PathFile
 
 
 def rhs_of(model: Model):
-    cm = compiled.CompiledModel(model) if compiled.available() else None
+    cm = model.compiled if compiled.available() else None
 
     def f(q, steer, current):
         if cm is not None:
@@ -92,7 +92,7 @@ def closed_loop_eigenvalues(model: Model, speed_mps: float, gains: Gains = Gains
     s0 = ref.at(t0)["s"]
     nq, n = model.nstate, model.n
 
-    plant = AnalyticPlant(model)
+    plant = AnalyticPlant(model.vehicle)
     ctl = Tracker(model, ref, gains)
 
     def step(z):

@@ -11,17 +11,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agv_mj.analytic.model import ITH, Model
-from agv_mj.control.plants import AnalyticPlant, MujocoPlant
+from agv_mj import engines
+from agv_mj.analytic.model import ITH
+from agv_mj.analytic.run import model_of
 from agv_mj.control.reference import Reference
 from agv_mj.control.tracker import Gains, Tracker, wrap
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
-from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.vehicle.prepared import prepare
 
 SETTLE_S = 2.0  # the run goes on this long after the reference comes to rest
 
 
-@dataclass
+@dataclass(kw_only=True)
 class TrackRun:
     engine: str
     time_s: np.ndarray
@@ -56,50 +57,43 @@ def compare_runs(runs: dict) -> dict:
     }
 
 
-def make_plant(engine: str, model: Model, analytic: AnalyticOptions, mujoco_options: MujocoOptions, model_options: ModelOptions):
-    if engine == "analytic":
-        return AnalyticPlant(model, analytic)
-    return MujocoPlant(model, mujoco_options, model_options)
-
-
 def track(
-    spec: VehicleSpec,
+    vehicle,
     reference: Reference,
     engine: str = "analytic",
     *,
     gains: Gains = Gains(),
-    analytic: AnalyticOptions = AnalyticOptions(),
-    mujoco_options: MujocoOptions = MujocoOptions(),
-    model_options: ModelOptions = ModelOptions(),
+    model: ModelOptions | None = None,
+    analytic: AnalyticOptions | None = None,
+    mujoco: MujocoOptions | None = None,
     diverged_m: float = 1.0,
 ) -> TrackRun:
     """Run the closed loop from rest at the path's start until the reference has rested :data:`SETTLE_S`.
 
-    A cross-track error beyond ``diverged_m`` ends the run early (the metrics show it).
+    ``vehicle``: a spec or a prepared vehicle (prepared under ``model``). A
+    cross-track error beyond ``diverged_m`` ends the run early (the metrics show it).
     """
-    model = Model(spec, options=model_options)
-    plant = make_plant(engine, model, analytic, mujoco_options, model_options)
-    ctl = Tracker(model, reference, gains)
+    vehicle = prepare(vehicle, model)
+    plant = engines.plant(vehicle, engine=engine, analytic=analytic, mujoco=mujoco)
+    ctl = Tracker(model_of(vehicle), reference, gains)
+    nstate, n = ctl.model.nstate, vehicle.n
     T = ctl.dt
-    n = int(round((reference.duration_s + SETTLE_S) / T))
-    t = np.arange(n + 1) * T
-    Q = np.zeros((n + 1, model.nstate))
-    P = np.zeros((n + 1, 2))
-    RP = np.zeros((n + 1, 2))
-    S = np.zeros((n + 1, model.n))
-    I = np.zeros((n + 1, model.n))
-    E = np.zeros(n + 1)
-    H = np.zeros(n + 1)
-    W = np.zeros((n + 1, model.n))
-    QP = np.zeros((n + 1, plant.m.nq)) if engine == "mujoco" else None
+    k_end = int(round((reference.duration_s + SETTLE_S) / T))
+    t = np.arange(k_end + 1) * T
+    Q = np.zeros((k_end + 1, nstate))
+    P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))
+    S, I, W = np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n))
+    E, H = np.zeros(k_end + 1), np.zeros(k_end + 1)
+    config = plant.configuration()
+    QP = None if config is None else np.zeros((k_end + 1, len(config)))
     s_guess = 0.0
-    last = n
-    for k in range(n + 1):
+    last = k_end
+    for k in range(k_end + 1):
         meas = plant.measure()
         steer, current = ctl(t[k], meas)
         Q[k], S[k], I[k], W[k] = meas.q, steer, current, meas.omega
         if QP is not None:
-            QP[k] = plant.d.qpos
+            QP[k] = plant.configuration()
         P[k] = ctl.point(meas.q)
         RP[k] = ctl.last_ref["x"], ctl.last_ref["y"]
         s_guess, E[k], h = reference.track.nearest(P[k, 0], P[k, 1], s_guess)
@@ -107,7 +101,10 @@ def track(
         if abs(E[k]) > diverged_m or not np.all(np.isfinite(meas.q)):
             last = k
             break
-        if k < n:
+        if k < k_end:
             plant.advance(steer, current, T)
     sl = slice(0, last + 1)
-    return TrackRun(engine, t[sl], P[sl], Q[sl], S[sl], I[sl], E[sl], H[sl], RP[sl], W[sl], None if QP is None else QP[sl])
+    return TrackRun(
+        engine=engine, time_s=t[sl], point_xy=P[sl], states=Q[sl], steer=S[sl], current=I[sl], cross_track_m=E[sl],
+        heading_err_rad=H[sl], ref_xy=RP[sl], omega=W[sl], qpos=None if QP is None else QP[sl],
+    )

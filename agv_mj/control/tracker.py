@@ -32,6 +32,7 @@ import numpy as np
 from agv_mj.analytic.model import IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.control.inverse import InverseDynamics
 from agv_mj.control.reference import Reference
+from agv_mj.engines import Measurement
 
 
 HOLD_MPS = 1e-3  # below this speed of its joint a steered wheel keeps its angle
@@ -46,14 +47,6 @@ class Gains:
     wheel_bandwidth_radps: float = 40.0
     rate_hz: float = 100.0  # control rate
     sign: float = 1.0  # -1 flips the lateral gains (a test of the tests: it must diverge)
-
-
-@dataclass
-class Measurement:
-    """What the controller reads from an engine: the state in the analytic model's layout and the wheel spins."""
-
-    q: np.ndarray
-    omega: np.ndarray
 
 
 def wrap(a: float) -> float:

@@ -16,6 +16,9 @@ from agv_mj.formats.declare import decl
 
 V_EPS_MPS = 0.05
 
+# The engines by name (the registry, agv_mj.engines, holds one per name; the option groups below are theirs).
+ENGINE_NAMES = ("analytic", "mujoco")
+
 
 @dataclass(frozen=True, kw_only=True)
 class ModelOptions:

@@ -12,27 +12,32 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
 from agv_mj.errors import EngineError
-from agv_mj.formats.options import ModelOptions, MujocoOptions
+from agv_mj.formats.options import MujocoOptions
 from agv_mj.formats.trace import Trace
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import run_inputs
+from agv_mj.vehicle.prepared import prepare
 
 
-def simulate_batch(specs, schedules, duration_s: float, *, threads: int = 2, options: MujocoOptions = MujocoOptions(), model_options: ModelOptions = ModelOptions(), output_dt_s: float = 0.01, progress=None) -> list[Trace]:
-    """Run ``specs[k]`` under ``schedules[k]`` in MuJoCo (the plugin law), ``threads`` variants at a time."""
-    if len(specs) != len(schedules) or not specs:
-        raise EngineError(f"{len(specs)} specs and {len(schedules)} schedules: give one schedule per spec")
+def simulate_batch(vehicles, schedules, duration_s: float, *, options: MujocoOptions = MujocoOptions(), output_dt_s: float = 0.01, progress=None, workers: int = 2) -> list[Trace]:
+    """Run prepared ``vehicles[k]`` under ``schedules[k]`` in MuJoCo (the plugin law), ``workers`` variants at a time."""
+    if len(vehicles) != len(schedules) or not vehicles:
+        raise EngineError(f"{len(vehicles)} vehicles and {len(schedules)} schedules: give one schedule per vehicle")
     options = replace(options, force_law="plugin")
-    sims = [Simulator(s, options=options, model_options=model_options) for s in specs]
+    vehicles = [prepare(v) for v in vehicles]
+    runs = [run_inputs(v.spec, s, duration_s) for v, s in zip(vehicles, schedules)]
+    for v, (s, _) in zip(vehicles, runs):
+        v.check_schedule(s)  # before any model is built
+    sims = [Simulator(v, options=options) for v in vehicles]
     done = [0]
 
     def one(k: int) -> Trace:
-        schedule, duration = run_inputs(specs[k], schedules[k], duration_s)
+        schedule, duration = runs[k]
         tr = sims[k].run(schedule, duration, output_dt_s=output_dt_s)
         done[0] += 1
         if progress is not None:
             progress(done[0] / len(sims))
         return tr
 
-    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         return list(pool.map(one, range(len(sims))))

@@ -28,7 +28,7 @@ Mapping of the thesis's parameters (docs/mujoco.md says where it differs):
 * steering ``servo``: a ``position`` actuator on the steering hinge with the
   gains and torque limit of :func:`agv_mj.vehicle.arrays.servo_gains`, the
   law the analytic engine uses; ``ideal``: no hinge, the fork is turned to the
-  commanded angle by the runner (``set_steering``) before each step;
+  commanded angle by the runner (``IdealForks.set``) before each step;
 * collision: a sphere of the wheel radius (one contact point at any camber)
   at condim 1, and the floor at condim 1, so every in-plane force comes from
   the wheel law. In ``planar`` mode the wheels do not collide: the loads are
@@ -44,11 +44,12 @@ import mujoco
 import numpy as np
 
 from agv_mj.errors import EngineError
-from agv_mj.formats.options import ModelOptions, MujocoOptions
+from agv_mj.formats.options import MujocoOptions
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.vehicle import stability
 from agv_mj.vehicle.arrays import VehicleArrays
 from agv_mj.vehicle.mass import wheel_offset_3d
+from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 
 FORCE_LAW_NOTE = (
     "This vehicle needs the agv-mj wheel force law (lateral, rolling and "
@@ -71,12 +72,11 @@ def axis_angle_quat(axis, angle: float) -> np.ndarray:
     return np.array([math.cos(h), *(math.sin(h) * np.asarray(axis, dtype=float))])
 
 
-def resolved(vspec: VehicleSpec, options: MujocoOptions, model_options: ModelOptions) -> MujocoOptions:
+def resolved(vehicle: PreparedVehicle, options: MujocoOptions) -> MujocoOptions:
     """``options`` with the time step chosen where none was given: the longest of 0.5 ms, 0.25 ms, ... within the stability limit."""
     if options.timestep_s is not None:
         return options
-    rate = stability.stiffest_rate(VehicleArrays(vspec, model_options), model_options)
-    return replace(options, timestep_s=stability.auto_step(rate, stability.EULER_LIMIT))
+    return replace(options, timestep_s=prepare(vehicle).stable_step(stability.EULER_LIMIT))
 
 
 # Default classes (MuJoCo Menagerie's convention): visual geoms in group 2, collision geoms in group 3.
@@ -84,10 +84,11 @@ VISUAL, COLLISION = "agv_visual", "agv_collision"
 MATERIALS = {"agv_chassis": [0.2, 0.4, 0.8, 0.6], "agv_sprung": [0.9, 0.5, 0.2, 0.6], "agv_wheel": [0.1, 0.1, 0.1, 1.0], "agv_column": [0.3, 0.3, 0.3, 1.0]}
 
 
-def build_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
-    """The MjSpec the engine runs: the vehicle (:func:`robot_spec`) on the floor of :func:`add_scene`."""
-    options = resolved(vspec, options, model)
-    s = robot_spec(vspec, options, model)
+def build_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, law: str = "none") -> mujoco.MjSpec:
+    """The MjSpec the engine runs: the vehicle (:func:`robot_spec`, with the wheel-law plugin for ``law = "plugin"``) on the floor of :func:`add_scene`."""
+    vehicle = prepare(vehicle)
+    options = resolved(vehicle, options)
+    s = robot_spec(vehicle, options, law=law)
     add_scene(s, options)
     return s
 
@@ -103,10 +104,12 @@ def add_scene(s: mujoco.MjSpec, options: MujocoOptions) -> None:
     )
 
 
-def robot_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
-    """The vehicle alone (no floor), in MuJoCo Menagerie's style: default classes, materials, sensors, a ``home`` keyframe."""
-    options = resolved(vspec, options, model)
-    arr = VehicleArrays(vspec, model)
+def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, law: str = "none") -> mujoco.MjSpec:
+    """The vehicle alone (no floor), in MuJoCo Menagerie's style: default classes, materials, sensors, a ``home`` keyframe;
+    with ``law = "plugin"`` the vehicle's wheel-law instance (:func:`add_wheel_law_plugin`)."""
+    vehicle = prepare(vehicle)
+    options = resolved(vehicle, options)
+    vspec, arr = vehicle.spec, vehicle.arrays
     lay = arr.layout
     b = vspec.body
     s = mujoco.MjSpec()
@@ -156,6 +159,10 @@ def robot_spec(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), mod
         _add_unit(s, chassis, u, i, arr, free, options.contact_timeconst_s, visual, collision)
     add_sensors(s, vspec, roll=lay.sprung_mass_kg > 0)
     add_home(s, vspec)
+    if law == "plugin":
+        add_wheel_law_plugin(s, vehicle, options)
+    elif law != "none":
+        raise ValueError(f"law = {law!r}: valid choices: plugin, none")
     return s
 
 
@@ -272,10 +279,11 @@ def voltage_drive(mspec: mujoco.MjSpec, vspec: VehicleSpec, names) -> None:
         j.damping = [(mot.viscous_damping_Nms_per_rad + mot.torque_constant_Nm_per_A * mot.back_emf_Vs_per_rad / mot.resistance_ohm) * N * N, 0, 0]
 
 
-def compile_model(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), model: ModelOptions = ModelOptions()) -> mujoco.MjModel:
-    """Compile and check that every wheel touches the floor at the initial pose."""
-    m = build_spec(vspec, options, model).compile()
-    check_wheels_touch(m, vspec)
+def compile_model(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions()) -> mujoco.MjModel:
+    """Compile (without the wheel law) and check that every wheel touches the floor at the initial pose."""
+    vehicle = prepare(vehicle)
+    m = build_spec(vehicle, options).compile()
+    check_wheels_touch(m, vehicle.spec)
     return m
 
 
@@ -295,22 +303,32 @@ def check_wheels_touch(m: mujoco.MjModel, vspec: VehicleSpec, tol_m: float = 1e-
 LAW_INSTANCE = "wheel_law"  # the vehicle's one agv_mj.wheel_law instance
 
 
-def add_wheel_law_plugin(mspec: mujoco.MjSpec, vspec: VehicleSpec, params: dict, *, load: str, v_eps_mps: float, regularisation: str) -> None:
-    """One native ``agv_mj.wheel_law`` instance for the vehicle, referenced by every wheel body (load the library first: :func:`agv_mj.mujoco.plugin.load`).
+def tau_slip(options: MujocoOptions) -> float:
+    """The slip time constant of the longitudinal law: given, else 2 time steps (explicit-stable)."""
+    return options.tau_slip_s or 2.0 * options.timestep_s
 
-    Per-wheel constants are lists in the order the wheel bodies appear in the
-    model, which is the spec's unit order (``Simulator`` checks it).
+
+def add_wheel_law_plugin(mspec: mujoco.MjSpec, vehicle: PreparedVehicle, options: MujocoOptions) -> None:
+    """One native ``agv_mj.wheel_law`` instance for the vehicle, referenced by every wheel body (the library is loaded here).
+
+    Per-wheel constants (:attr:`PreparedVehicle.law_constants`) are lists in
+    the order the wheel bodies appear in the model, which is the spec's unit
+    order (``Simulator`` checks it).
     """
-    from agv_mj.mujoco.plugin import PLUGIN_NAME
+    from agv_mj.mujoco import plugin
 
-    mspec.activate_plugin(PLUGIN_NAME)
-    p = mspec.add_plugin(name=LAW_INSTANCE, plugin_name=PLUGIN_NAME, active=True)
+    plugin.load()
+    vehicle = prepare(vehicle)
+    options = resolved(vehicle, options)
+    vspec, params, model = vehicle.spec, vehicle.law_constants, vehicle.model
+    mspec.activate_plugin(plugin.PLUGIN_NAME)
+    p = mspec.add_plugin(name=LAW_INSTANCE, plugin_name=plugin.PLUGIN_NAME, active=True)
     p.config = {
         **{k: " ".join(repr(float(x)) for x in params[k]) for k in ("cornering", "k_cn", "k1", "k2", "fz")},
-        "tau_slip": repr(float(params["tau_slip"])),
-        "load": load,
-        "v_eps": repr(float(v_eps_mps)),
-        "regularisation": regularisation,
+        "tau_slip": repr(float(tau_slip(options))),
+        "load": options.load,
+        "v_eps": repr(float(model.v_eps_mps)),
+        "regularisation": model.regularisation,
     }
     for u in vspec.units:
         body = mspec.body(f"{u.name}_wheel")

@@ -17,11 +17,9 @@ from typing import Literal
 
 import mujoco
 
-from agv_mj.formats.options import ModelOptions, MujocoOptions
-from agv_mj.formats.vehicle import VehicleSpec
-from agv_mj.mujoco import plugin
-from agv_mj.mujoco.build import add_scene, add_wheel_law_plugin, resolved, robot_spec
-from agv_mj.mujoco.law import law_parameters
+from agv_mj.formats.options import MujocoOptions
+from agv_mj.mujoco.build import add_scene, resolved, robot_spec
+from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 
 SCENE = "scene.xml"
 
@@ -48,7 +46,7 @@ def _xml(spec: mujoco.MjSpec) -> str:
         return spec.to_xml()
 
 
-def mjcf_files(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), *, force_law: Literal["plugin", "none"] = "plugin", model_options: ModelOptions = ModelOptions()) -> dict[str, str]:
+def mjcf_files(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, force_law: Literal["plugin", "none"] = "plugin") -> dict[str, str]:
     """``{"<name>.xml": vehicle, "scene.xml": scene}``.
 
     ``force_law = "plugin"`` declares the native wheel-law instance (with
@@ -56,12 +54,9 @@ def mjcf_files(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), *, 
     writes the bare model that loads in stock MuJoCo (its comment names the
     law it needs).
     """
-    options = resolved(vspec, options, model_options)
-    robot = robot_spec(vspec, options, model_options)
-    if force_law == "plugin":
-        plugin.load()
-        params = law_parameters(vspec, options.timestep_s, options.tau_slip_s, model_options)
-        add_wheel_law_plugin(robot, vspec, params, load=options.load, v_eps_mps=model_options.v_eps_mps, regularisation=model_options.regularisation)
+    vehicle = prepare(vehicle)
+    options = resolved(vehicle, options)
+    robot = robot_spec(vehicle, options, law=force_law)
     name = f"{robot.modelname}.xml"
     scene = mujoco.MjSpec()
     scene.modelname = f"{robot.modelname}_scene"
@@ -74,7 +69,7 @@ def mjcf_files(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), *, 
     return {name: _xml(robot), SCENE: text}
 
 
-def mjcf(vspec: VehicleSpec, options: MujocoOptions = MujocoOptions(), *, force_law: Literal["plugin", "none"] = "plugin", model_options: ModelOptions = ModelOptions()) -> str:
+def mjcf(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, force_law: Literal["plugin", "none"] = "plugin") -> str:
     """The vehicle file's MJCF text (see :func:`mjcf_files` for the scene)."""
-    files = mjcf_files(vspec, options, force_law=force_law, model_options=model_options)
+    files = mjcf_files(vehicle, options, force_law=force_law)
     return next(text for name, text in files.items() if name != SCENE)

@@ -21,7 +21,9 @@ heading ``h`` (spin axis x up, on the ground) and lateral ``n = z x h``. With
   spinning wheel and the motor armature.
 
 The force ``F_slip h + F_lat n`` is applied at C on the wheel body, the
-rolling moment about its axle (``mj_applyFT`` into ``qfrc_passive``).
+rolling moment about its axle: the wrench is projected on the motion
+subspaces ``cdof`` of the dofs that move the wheel (its dof chain up to the
+root) and added to ``qfrc_passive``, as the plugin does.
 
 Normal load ``F_z``: ``prescribed`` (the spec's load model, as the analytic
 engine) or ``contact`` (MuJoCo's normal contact force on the wheel, read after
@@ -41,11 +43,13 @@ import contextlib
 import mujoco
 import numpy as np
 
+from dataclasses import dataclass
+
 from agv_mj.errors import EngineError
-from agv_mj.formats.options import ModelOptions, MujocoOptions
-from agv_mj.formats.vehicle import VehicleSpec
-from agv_mj.vehicle import stability, wheel_law
-from agv_mj.vehicle.arrays import VehicleArrays
+from agv_mj.formats.options import MujocoOptions
+from agv_mj.mujoco.build import resolved, tau_slip
+from agv_mj.vehicle import wheel_law
+from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 
 _REGISTRY: dict[int, "WheelLaw"] = {}
 _PREVIOUS: list = []
@@ -78,14 +82,15 @@ def installed(law: "WheelLaw"):
             mujoco.set_mjcb_passive(_PREVIOUS.pop())
 
 
-def law_parameters(vspec: VehicleSpec, timestep_s: float, tau_slip_s: float | None = None, model_options: ModelOptions = ModelOptions()) -> dict:
+def law_parameters(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions()) -> dict:
     """The constants of the law that the model does not hold: per wheel ``(n,)`` in spec order, and the slip time constant.
 
-    One source (:class:`VehicleArrays`) for the Python reference and the
-    native plugin's attributes; radius and spin inertia come from the model.
+    One source (:attr:`PreparedVehicle.law_constants`) for the Python
+    reference and the native plugin's attributes; radius and spin inertia come
+    from the model.
     """
-    a = VehicleArrays(vspec, model_options)
-    return {"cornering": a.C_alpha, "k_cn": a.k_cn, "k1": a.k1, "k2": a.k2, "fz": a.F_static, "tau_slip": tau_slip_s or 2.0 * timestep_s}
+    vehicle = prepare(vehicle)
+    return {**vehicle.law_constants, "tau_slip": tau_slip(resolved(vehicle, options))}
 
 
 def spin_inertia(m: mujoco.MjModel, body: int) -> float:
@@ -115,41 +120,78 @@ def _cross(a, b):
     return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
+@dataclass(frozen=True, kw_only=True)
+class LawConstants:
+    """The law's constants for one compiled model, per unit ``(n,)`` in spec order: what both the Python law and
+    the trace's force columns use (the plugin holds the same, from its attributes and the model)."""
+
+    n: int
+    R: np.ndarray  # wheel radius [m], the collision sphere's
+    C_alpha: np.ndarray
+    k_cn: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
+    F_static: np.ndarray
+    c_slip: np.ndarray  # longitudinal slip damping k_spin / tau_slip [N s/m]
+    tau_slip_s: float
+    v_eps: float
+    law: str  # the regularisation
+
+    @classmethod
+    def of(cls, vehicle: PreparedVehicle, model: mujoco.MjModel, options: MujocoOptions, wheel_body: np.ndarray, geom: np.ndarray) -> "LawConstants":
+        p = law_parameters(vehicle, options)
+        R = model.geom_size[geom, 0].copy()
+        c_slip = np.array([spin_inertia(model, int(b)) for b in wheel_body]) / (R * R) / p["tau_slip"]
+        return cls(
+            n=vehicle.n, R=R, C_alpha=p["cornering"], k_cn=p["k_cn"], k1=p["k1"], k2=p["k2"], F_static=p["fz"],
+            c_slip=c_slip, tau_slip_s=p["tau_slip"], v_eps=vehicle.model.v_eps_mps, law=vehicle.model.regularisation,
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class WheelIds:
+    """Where the units' wheels are in a compiled model (spec order)."""
+
+    wheel_body: np.ndarray
+    geom: np.ndarray
+    spin_dof: np.ndarray
+
+    @classmethod
+    def of(cls, vehicle: PreparedVehicle, model: mujoco.MjModel) -> "WheelIds":
+        name = lambda kind, s: mujoco.mj_name2id(model, kind, s)  # noqa: E731
+        us = vehicle.spec.units
+        return cls(
+            wheel_body=np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{u.name}_wheel") for u in us]),
+            geom=np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{u.name}_collision") for u in us]),
+            spin_dof=np.array([model.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_spin")] for u in us]),
+        )
+
+
 class WheelLaw:
     """The wheel force law for one compiled model (arrays over the n units, spec order).
 
     The Python reference of the native plugin (``agv_mj/native/wheel_law.c``):
-    the same constants (:func:`law_parameters`, radius and spin inertia read
-    from the model), the same velocities (from ``cvel`` at the tree's mass
-    centre), the same generalised force (``cdof . wrench`` along the wheel's
-    dof chain), the same order of operations: the twin tests hold them bit for bit.
+    the same constants (:class:`LawConstants`: :func:`law_parameters`, radius
+    and spin inertia read from the model), the same velocities (from ``cvel``
+    at the tree's mass centre), the same generalised force (``cdof . wrench``
+    along the wheel's dof chain), the same order of operations: the twin tests
+    hold them bit for bit.
     """
 
-    def __init__(self, vspec: VehicleSpec, model: mujoco.MjModel, options: MujocoOptions = MujocoOptions(), model_options: ModelOptions = ModelOptions()):
-        self.spec, self.model, self.opt = vspec, model, options
-        self.v_eps, self.law = model_options.v_eps_mps, model_options.regularisation
-        us = vspec.units
-        self.n = len(us)
-        name = lambda kind, s: mujoco.mj_name2id(model, kind, s)  # noqa: E731
-        self.wheel_body = np.array([name(mujoco.mjtObj.mjOBJ_BODY, f"{u.name}_wheel") for u in us])
+    def __init__(self, vehicle: PreparedVehicle, model: mujoco.MjModel, options: MujocoOptions = MujocoOptions(), *, ids: WheelIds | None = None, constants: LawConstants | None = None):
+        vehicle = prepare(vehicle)
+        self.model, self.load = model, options.load
+        ids = ids or WheelIds.of(vehicle, model)
+        c = constants or LawConstants.of(vehicle, model, options, ids.wheel_body, ids.geom)
+        self.constants = c
+        self.n, self.v_eps, self.law = c.n, c.v_eps, c.law
+        self.wheel_body, self.geom, self.spin_dof = ids.wheel_body, ids.geom, ids.spin_dof
         self.root = model.body_rootid[self.wheel_body]
-        self.geom = np.array([name(mujoco.mjtObj.mjOBJ_GEOM, f"{u.name}_collision") for u in us])
         self.unit_of_geom = {int(g): i for i, g in enumerate(self.geom)}
-        self.spin_dof = np.array([model.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_spin")] for u in us])
         self.chains = [dof_chain(model, int(b)) for b in self.wheel_body]
-        p = law_parameters(vspec, model.opt.timestep, options.tau_slip_s, model_options)
-        self.C_alpha, self.k_cn, self.k1, self.k2 = p["cornering"], p["k_cn"], p["k1"], p["k2"]
-        self.R = model.geom_size[self.geom, 0].copy()
-        self.tau_slip_s = p["tau_slip"]
-        self.c_slip = np.array([spin_inertia(model, int(b)) for b in self.wheel_body]) / (self.R * self.R) / p["tau_slip"]
-        self.F_static = p["fz"]
+        self.C_alpha, self.k_cn, self.k1, self.k2 = c.C_alpha, c.k_cn, c.k1, c.k2
+        self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
-        if options.check_step:
-            # The same damping as the analytic model near rest (semi-implicit Euler: < 2).
-            rate = stability.stiffest_rate(VehicleArrays(vspec, model_options), model_options)
-            problem = stability.check_step(model.opt.timestep, rate, stability.EULER_LIMIT, "timestep_s")
-            if problem:
-                raise EngineError(problem)
 
     def kinematics(self, d: mujoco.MjData) -> dict:
         """Contact-point quantities of every wheel, arrays ``(n,)`` / ``(n, 3)``."""
@@ -202,7 +244,7 @@ class WheelLaw:
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""
-        if self.opt.load == "prescribed":
+        if self.load == "prescribed":
             return
         Fz = np.zeros(self.n)
         f6 = np.zeros(6)

@@ -25,8 +25,11 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from dataclasses import dataclass
+
 from agv_mj.errors import EngineError
 from agv_mj.formats.trace import Trace
+from agv_mj.mujoco.law import LawConstants, WheelLaw, installed
 from agv_mj.vehicle import wheel_law
 
 # MuJoCo's warnings that make a run meaningless, and what to do about each.
@@ -53,9 +56,64 @@ def captured_warnings():
         mujoco.set_mju_user_warning(previous)
 
 
-def check_joint_ranges(sim, qpos: np.ndarray, t: np.ndarray, tol_rad: float = 0.02) -> None:
+@dataclass(frozen=True, kw_only=True)
+class Controls:
+    """Every control of a run at the step times: actuator controls ``(K + 1, nu)``, ideal steering angles ``(K + 1, n_ideal)``."""
+
+    ctrl: np.ndarray
+    ideal: np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sampling:
+    """A run's step ``dt`` and its output samples: ``n_out`` intervals of ``per_out`` steps."""
+
+    dt: float
+    n_out: int
+    per_out: int
+
+    @property
+    def steps(self) -> int:
+        return self.n_out * self.per_out
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.arange(self.n_out + 1) * self.per_out * self.dt
+
+
+@dataclass(frozen=True, kw_only=True)
+class Readout:
+    """What the trace of a compiled model is made of: sensor columns, the law's constants, where the loads are, how currents follow from controls."""
+
+    names: tuple
+    sensor_columns: dict  # sensor name -> slice of sensordata
+    constants: LawConstants
+    plugin_state: np.ndarray | None  # the loads' places in plugin_state (native law), else None
+    plugin_offset: int  # where plugin_state starts in a full physics state vector
+    drive_column: np.ndarray  # (n,) each unit's drive actuator, -1 for none
+    voltage_driven: np.ndarray  # (n,) bool: the control is a voltage
+    back_emf: np.ndarray  # (n,) k_e N of the voltage-driven units [V s/rad]
+    resistance: np.ndarray  # (n,) R_a of the voltage-driven units [ohm]
+    meta: dict
+
+    def currents(self, ctrl: np.ndarray, spin: np.ndarray) -> np.ndarray:
+        """Motor currents ``(k, n)`` from controls ``(k, nu)`` and wheel spins ``(k, n)`` (voltage drive: ``(V - k_e N omega) / R_a``)."""
+        cur = np.zeros(spin.shape)
+        for i, a in enumerate(self.drive_column):
+            if a >= 0:
+                c = ctrl[:, a]
+                if self.voltage_driven[i]:
+                    c = (c - self.back_emf[i] * spin[:, i]) / self.resistance[i]
+                cur[:, i] = c
+        return cur
+
+    def state_loads(self, state: np.ndarray) -> np.ndarray:
+        """The cached normal loads (the plugin's state) inside full physics state vectors."""
+        return state[..., self.plugin_offset + self.plugin_state]
+
+
+def check_joint_ranges(m: mujoco.MjModel, qpos: np.ndarray, t: np.ndarray, tol_rad: float = 0.02) -> None:
     """Refuse a run in which a limited joint (a servo-steered unit's column) went beyond its range by more than ``tol_rad``."""
-    m = sim.model
     for j in range(m.njnt):
         if not m.jnt_limited[j] or m.jnt_type[j] not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
             continue
@@ -83,9 +141,14 @@ def _unwrapped(a: np.ndarray) -> np.ndarray:
     return np.unwrap(a, axis=0)
 
 
-def trace_from_sensors(sim, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray, states: dict | None = None) -> Trace:
-    """The trace from the sensor rows ``sens`` (``(k, nsensordata)``), controls ``(k, nu)`` and loads ``(k, n)`` at the output times ``t``."""
-    col = sim.sensor_columns
+def trace_from_sensors(readout: Readout, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray, states: dict | None = None) -> Trace:
+    """The trace from the sensor rows ``sens`` (``(k, nsensordata)``), controls ``(k, nu)`` and loads ``(k, n)`` at the output times ``t``.
+
+    The force columns are the law's (:mod:`agv_mj.vehicle.wheel_law`) at the
+    sensed wheel velocities and the given loads: ``tests/test_mujoco.py``
+    holds them to the Python law's forces at the same states.
+    """
+    col = readout.sensor_columns
     g = lambda name: sens[:, col[name]]  # noqa: E731
     pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_linvel"), g("origin_angvel")
     w, x, y, z = quat.T
@@ -100,54 +163,51 @@ def trace_from_sensors(sim, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray,
         "X_m": pos[:, 0], "Y_m": pos[:, 1], "yaw_rad": yaw, "roll_rad": roll,
         "u_mps": cy * lin[:, 0] + sy * lin[:, 1], "v_mps": -sy * lin[:, 0] + cy * lin[:, 1], "p_radps": p, "r_radps": ang[:, 2],
     }
-    names = [u.name for u in sim.spec.units]
+    names = list(readout.names)
     axis = np.stack([g(f"{u}_axis") for u in names], axis=1)  # (k, n, 3)
     vB = np.stack([g(f"{u}_linvel") for u in names], axis=1)
     om = np.stack([g(f"{u}_angvel") for u in names], axis=1)
     spin = np.stack([g(f"{u}_spin")[:, 0] for u in names], axis=1)
     hn = np.hypot(axis[..., 0], axis[..., 1])
     hx, hy = axis[..., 1] / hn, -axis[..., 0] / hn
-    R = sim.law.R
+    c = readout.constants
+    R = c.R
     # Contact material point: v_C = v_B + omega x (0, 0, -R).
     vCx, vCy = vB[..., 0] - om[..., 1] * R, vB[..., 1] + om[..., 0] * R
     v_long, v_lat = hx * vB[..., 0] + hy * vB[..., 1], -hy * vB[..., 0] + hx * vB[..., 1]
-    law, eps = sim.law.law, sim.law.v_eps
+    law, eps = c.law, c.v_eps
     alpha = wheel_law.slip_angle(v_long, v_lat, eps, law)
-    F_lat = wheel_law.lateral_force(alpha, sim.law.C_alpha) + wheel_law.coulomb_side_force(v_lat, F_z, sim.law.k_cn, eps, law)
+    F_lat = wheel_law.lateral_force(alpha, c.C_alpha) + wheel_law.coulomb_side_force(v_lat, F_z, c.k_cn, eps, law)
     heading = np.arctan2(hy, hx) - yaw[:, None]
     per = {
-        "slip_rad": alpha, "F_lat_N": F_lat, "F_long_N": -sim.law.c_slip * (hx * vCx + hy * vCy), "F_z_N": F_z, "omega_radps": spin,
-        "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))), "current_A": sim.currents(ctrl, spin),
+        "slip_rad": alpha, "F_lat_N": F_lat, "F_long_N": -c.c_slip * (hx * vCx + hy * vCy), "F_z_N": F_z, "omega_radps": spin,
+        "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))), "current_A": readout.currents(ctrl, spin),
     }
     body["yaw_rad"] = _unwrapped(body["yaw_rad"])
-    return Trace.from_arrays(t, body, per, names, "mujoco", sim.meta, states)
-
-
-def _samples(sim, duration_s: float, output_dt_s: float):
-    dt = sim.model.opt.timestep
-    n_out = int(round(duration_s / output_dt_s))
-    per_out = max(1, int(round(output_dt_s / dt)))
-    return dt, n_out, per_out
+    return Trace.from_arrays(t, body, per, names, "mujoco", readout.meta, states)
 
 
 MAX_CHUNK_STEPS = 2000  # one rollout call's rows of state and sensors: a buffer reused for every chunk
 
 
-def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None) -> Trace:
-    """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring).
+class _Samples:
+    """The output rows of a run as it goes: sensors, loads and configuration at each output step."""
 
-    A chunk runs from one change of an ideal steering angle (which turns a fork
-    in the model) to the next, at most :data:`MAX_CHUNK_STEPS` steps; the
-    rollout's sensor rows at the output steps are the trace's samples (the
-    sensors of step ``k`` are those of the state at ``t_k`` under its controls),
-    the loads the plugin state before those steps.
-    """
-    if sim.force_law != "plugin":
-        raise EngineError("the compiled runner needs the native plugin law; the Python law runs in run_reference")
-    m = sim.model
-    dt, n_out, per_out = _samples(sim, duration_s, output_dt_s)
-    K = n_out * per_out
-    ctrl, ideal = sim.controls(schedule, np.arange(K + 1) * dt)
+    def __init__(self, m: mujoco.MjModel, sampling: Sampling, n: int):
+        k = sampling.n_out + 1
+        self.sens, self.F_z, self.qpos = np.zeros((k, m.nsensordata)), np.zeros((k, n)), np.zeros((k, m.nq))
+
+    def finish(self, m: mujoco.MjModel, controls: Controls, sampling: Sampling, readout: Readout) -> Trace:
+        per_out = sampling.per_out
+        states = {"qpos": self.qpos, "ideal": controls.ideal[::per_out].copy()}
+        t_out = sampling.times
+        check_joint_ranges(m, self.qpos, t_out)
+        return trace_from_sensors(readout, self.sens, controls.ctrl[::per_out], self.F_z, t_out, states)
+
+
+def _chunks(controls: Controls, K: int) -> list[tuple[int, int]]:
+    """Step ranges ``[k0, k1)``: from one change of an ideal steering angle to the next, at most :data:`MAX_CHUNK_STEPS` long."""
+    ideal = controls.ideal
     starts = {0}
     if ideal.shape[1]:
         starts |= set((np.flatnonzero(np.any(ideal[1:K] != ideal[: K - 1], axis=1)) + 1).tolist())
@@ -156,96 +216,98 @@ def run_compiled(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01,
     for c, k0 in enumerate(starts):
         k1 = starts[c + 1] if c + 1 < len(starts) else K
         bounds += [(k, min(k + MAX_CHUNK_STEPS, k1)) for k in range(k0, k1, MAX_CHUNK_STEPS)]
-    d = sim.initial_data()
+    return bounds
+
+
+def run_compiled(m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampling: Sampling, readout: Readout, forks, *, progress=None) -> Trace:
+    """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring).
+
+    ``d`` is the initial data. A chunk runs from one change of an ideal
+    steering angle (``forks.set`` turns a fork in the model) to the next, at
+    most :data:`MAX_CHUNK_STEPS` steps; the rollout's sensor rows at the
+    output steps are the trace's samples (the sensors of step ``k`` are those
+    of the state at ``t_k`` under its controls), the loads the plugin state
+    before those steps.
+    """
+    if readout.plugin_state is None:
+        raise EngineError("the compiled runner needs the native plugin law; the Python law runs in run_reference")
+    dt, per_out, K = sampling.dt, sampling.per_out, sampling.steps
+    bounds = _chunks(controls, K)
+    ideal = controls.ideal
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.zeros(mujoco.mj_stateSize(m, full))
     mujoco.mj_getState(m, d, state, full)
-    sens = np.zeros((n_out + 1, m.nsensordata))
-    F_z = np.zeros((n_out + 1, sim.law.n))
-    qpos = np.zeros((n_out + 1, m.nq))
+    out = _Samples(m, sampling, len(readout.names))
     done = 0
-    ctrl = np.ascontiguousarray(ctrl)
+    ctrl = np.ascontiguousarray(controls.ctrl)
     spec_ctrl = int(mujoco.mjtState.mjSTATE_CTRL)
     longest = max((k1 - k0 for k0, k1 in bounds), default=0)
     st_buf, sd_buf = np.empty((1, longest, state.size)), np.empty((1, longest, m.nsensordata))
     with rollout.Rollout(nthread=0) as pool:
         for k0, k1 in bounds:
-            sim.set_ideal(m, ideal[k0])
+            forks.set(m, ideal[k0])
             st, sd = st_buf[:, : k1 - k0], sd_buf[:, : k1 - k0]
             # Shapes are exact here, so the wrapper's checks are skipped: they cost more than a short chunk.
             pool.rollout([m], [d], state[None].copy(), ctrl[None, k0:k1], skip_checks=True, nstep=k1 - k0, control_spec=spec_ctrl,
                          initial_warmstart=d.qacc_warmstart[None].copy(), state=st, sensordata=sd)
-            state = _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z, qpos)
+            check_warnings(d, k1 * dt)
+            _keep_chunk(out, readout, st[0], sd[0], state, k0, k1, per_out, m.nq)
+            state = st[0, -1].copy()  # the buffer is reused by the next chunk
             if progress is not None and k1 // (50 * per_out) > done:
                 done = k1 // (50 * per_out)
                 progress(k1 / K)
     # The last sample: the final state with the controls of that time.
-    F_z[n_out] = state_plugin(sim, state)
-    qpos[n_out] = state[1 : 1 + m.nq]
+    n_out = sampling.n_out
+    out.F_z[n_out] = readout.state_loads(state)
+    out.qpos[n_out] = state[1 : 1 + m.nq]
     d.ctrl[:] = ctrl[K]
-    sim.set_ideal(m, ideal[K])
+    forks.set(m, ideal[K])
     mujoco.mj_forward(m, d)
-    sens[n_out] = d.sensordata
+    out.sens[n_out] = d.sensordata
     if progress is not None:
         progress(1.0)
-    states = {"qpos": qpos, "ideal": ideal[::per_out].copy()}
-    t_out = np.arange(n_out + 1) * per_out * dt
-    check_joint_ranges(sim, qpos, t_out)
-    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, t_out, states)
+    return out.finish(m, controls, sampling, readout)
 
 
-def _chunk_samples(sim, d, st, sd, state, k0, k1, per_out, dt, sens, F_z, qpos) -> np.ndarray:
-    """Check a chunk's warnings, keep its output steps' sensors and loads; returns the state at its end."""
-    check_warnings(d, k1 * dt)
-        # Output steps inside the chunk: their sensors, and the loads the plugin held before them.
+def _keep_chunk(out: _Samples, readout: Readout, st: np.ndarray, sd: np.ndarray, state: np.ndarray, k0: int, k1: int, per_out: int, nq: int) -> None:
+    """Keep a chunk's output steps: their sensors, and the loads and configuration of the states before them (``state``: the chunk's start)."""
     first = -(-k0 // per_out) * per_out
     ks = np.arange(first, k1, per_out)
     if len(ks):
-        sens[ks // per_out] = sd[0, ks - k0]
+        out.sens[ks // per_out] = sd[ks - k0]
         before = np.where(ks > k0, ks - k0 - 1, -1)
-        rows = np.where((before >= 0)[:, None], st[0, np.maximum(before, 0)], state[None])  # the states at the output steps
-        F_z[ks // per_out] = rows[:, sim.plugin_offset + sim.plugin_state]
-        qpos[ks // per_out] = rows[:, 1 : 1 + sim.model.nq]
-    return st[0, -1].copy()  # the buffer is reused by the next chunk
+        rows = np.where((before >= 0)[:, None], st[np.maximum(before, 0)], state[None])  # the states at the output steps
+        out.F_z[ks // per_out] = readout.state_loads(rows)
+        out.qpos[ks // per_out] = rows[:, 1 : 1 + nq]
 
 
-def state_plugin(sim, state: np.ndarray) -> np.ndarray:
-    """The cached normal loads (the plugin's state) inside a full physics state vector."""
-    return state[sim.plugin_offset + sim.plugin_state]
-
-
-def run_reference(sim, schedule, duration_s: float, *, output_dt_s: float = 0.01, progress=None) -> Trace:
-    """One ``mj_step`` at a time from Python (the reference path; the Python law runs only here)."""
-    m = sim.model
-    dt, n_out, per_out = _samples(sim, duration_s, output_dt_s)
-    K = n_out * per_out
-    ctrl, ideal = sim.controls(schedule, np.arange(K + 1) * dt)
-    d = sim.initial_data()
-    sens = np.zeros((n_out + 1, m.nsensordata))
-    F_z = np.zeros((n_out + 1, sim.law.n))
-    qpos = np.zeros((n_out + 1, m.nq))
+def run_reference(m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampling: Sampling, readout: Readout, forks, *, law: WheelLaw | None = None, progress=None) -> Trace:
+    """One ``mj_step`` at a time from Python (the reference path; the Python ``law`` runs only here, else the plugin)."""
+    dt, per_out, n_out = sampling.dt, sampling.per_out, sampling.n_out
+    ctrl, ideal = controls.ctrl, controls.ideal
+    out = _Samples(m, sampling, len(readout.names))
 
     def sample(j: int) -> None:
         d.ctrl[:] = ctrl[j * per_out]
-        sim.set_ideal(m, ideal[j * per_out])
+        forks.set(m, ideal[j * per_out])
         mujoco.mj_forward(m, d)
-        sens[j] = d.sensordata
-        F_z[j] = sim.loads(d)
-        qpos[j] = d.qpos
+        out.sens[j] = d.sensordata
+        out.F_z[j] = law.F_z.copy() if law is not None else d.plugin_state[readout.plugin_state].copy()
+        out.qpos[j] = d.qpos
 
-    with sim.stepping():
-        sim.law.F_z = sim.law.F_static.copy()
+    with installed(law) if law is not None else contextlib.nullcontext():
+        if law is not None:
+            law.F_z = law.F_static.copy()
         sample(0)
         for j in range(1, n_out + 1):
             for k in range((j - 1) * per_out, j * per_out):
                 d.ctrl[:] = ctrl[k]
-                sim.set_ideal(m, ideal[k])
-                sim.step(d)
+                forks.set(m, ideal[k])
+                mujoco.mj_step(m, d)
+                if law is not None:
+                    law.update_loads(d)
             check_warnings(d, j * per_out * dt)
             sample(j)
             if progress is not None and (j % 50 == 0 or j == n_out):
                 progress(j / n_out)
-    states = {"qpos": qpos, "ideal": ideal[::per_out].copy()}
-    t_out = np.arange(n_out + 1) * per_out * dt
-    check_joint_ranges(sim, qpos, t_out)
-    return trace_from_sensors(sim, sens, ctrl[:: per_out], F_z, t_out, states)
+    return out.finish(m, controls, sampling, readout)

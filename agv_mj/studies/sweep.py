@@ -21,19 +21,18 @@ from pathlib import Path
 
 import numpy as np
 
-from agv_mj.analytic.run import simulate_batch as analytic_batch
-from agv_mj.errors import Problem, SpecError
+from agv_mj.engines import NAMES, simulate_batch
+from agv_mj.errors import EngineError, Problem, SpecError
 from agv_mj.formats.files import read_toml
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.sweep import LatinHypercube, Normal, SweepFile, Uniform
 from agv_mj.formats.trace import Trace
 from agv_mj.formats.validate import did_you_mean, parse, revalidate
-from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.vehicle.load import parse_spec, set_path
 
 OPTION_GROUPS = {"model": ModelOptions, "analytic": AnalyticOptions, "mujoco": MujocoOptions}
-ENGINES = ("analytic", "mujoco")
+ENGINES = NAMES
 
 
 def sample(dist, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -175,10 +174,8 @@ METRICS = ("final_X_m", "final_Y_m", "final_yaw_rad", "final_u_mps", "max_abs_r_
 
 
 def _batch(engine: str, specs, schedules, duration_s: float, opts: dict, threads: int) -> list[Trace]:
-    """One engine's batch of runs with a variant's options."""
-    if engine == "mujoco":
-        return mujoco_batch(specs, schedules, duration_s, threads=threads, options=opts["mujoco"], model_options=opts["model"])
-    return analytic_batch(specs, schedules, duration_s, options=opts["analytic"], model_options=opts["model"], workers=threads)
+    """One engine's batch of runs with a variant's options (``opts`` by group: model, analytic, mujoco)."""
+    return simulate_batch(specs, schedules, duration_s, engine=engine, **opts, workers=threads)
 
 
 def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: int = 1) -> list[dict]:
@@ -207,11 +204,11 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
             try:
                 for i, tr in zip(idx, _batch(e, specs, schedules, design.duration_s, opts, threads)):
                     results[e][i] = summarise(tr)
-            except Exception:  # an engine refusing a batch: run its variants one by one to name the one
+            except (EngineError, SpecError):  # an engine refusing a batch: run its variants one by one to name the one
                 for i, s, sch in zip(idx, specs, schedules):
                     try:
                         results[e][i] = summarise(_batch(e, [s], [sch], design.duration_s, opts, 1)[0])
-                    except Exception as ex:  # noqa: BLE001 - recorded in the row
+                    except (EngineError, SpecError) as ex:  # recorded in the row (a bug in agv-mj is not: it propagates)
                         status.setdefault(i, f"{e} failed: {ex}")
     tol = design.file.sweep.tolerance_m
     rows = []

@@ -14,12 +14,13 @@ from dataclasses import asdict
 
 import numpy as np
 
+from agv_mj.formats.options import ENGINE_NAMES
 from agv_mj.view import draw
 from agv_mj.view.draw import TIMELINE, Paths, colour
 from agv_mj.view.geometry import analytic_states
 
 APPLICATION_ID = "agv-mj"
-ENGINES = ("analytic", "mujoco")
+ENGINES = ENGINE_NAMES
 
 
 def signal_names(spec) -> list[str]:
@@ -82,7 +83,7 @@ def _properties(rec, result) -> None:
     src = case.spec.source
     sha = hashlib.sha256(open(src, "rb").read()).hexdigest() if src and not src.startswith("<") else ""
     rec.send_recording_name(case.name)
-    options = json.dumps({"model": asdict(case.model_options), "analytic": asdict(case.analytic), "mujoco": asdict(case.mujoco)}, default=str)
+    options = json.dumps({"model": asdict(case.model), "analytic": asdict(case.analytic), "mujoco": asdict(case.mujoco)}, default=str)
     rr.send_property("case", rr.AnyValues(name=case.name, file=str(case.path), vehicle=str(src), vehicle_sha256=sha, passed=bool(result.ok),
                                           agv_mj=__version__, mujoco=mujoco.__version__, rerun=rr.__version__, options=options), recording=rec)
 
@@ -97,7 +98,7 @@ def log_comparison(result, rec) -> None:
     spec = case.spec
     _properties(rec, result)
     rr.log(Paths.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, recording=rec)  # ISO 8855: x forward, y left, z up
-    sim = Simulator(spec, options=replace_step(case.mujoco, result.mujoco), model_options=case.model_options)
+    sim = Simulator(case.vehicle, options=replace_step(case.mujoco, result.mujoco))
     traces = {"analytic": result.analytic, "mujoco": result.mujoco}
     states = {"analytic": analytic_states(sim, result.analytic, case.schedule), "mujoco": result.mujoco.states}
     scale = 1.0

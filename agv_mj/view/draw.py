@@ -104,20 +104,24 @@ def geom_archetype(g: Geom, rgba, fill: str = "solid"):
     return rr.Ellipsoids3D(half_sizes=[[g.size[0]] * 3], centers=[pos], colors=[rgba], fill_mode=fill)
 
 
+GHOST = "analytic"  # the engine drawn as a see-through ghost over the other
+
+
 def log_geometry(rec, sim, engine: str) -> None:
     """Static: every visual geom of the model under its body, in the engine's colour; a spoke on each wheel, so spin shows."""
     import rerun as rr
 
+    ghost = engine == GHOST  # drawn see-through, as edges
     for g in visual_geoms(sim.model):
         wheel = g.body.endswith("_wheel")
         if wheel:
-            rgba = colour(engine, 0.45, 140 if engine == "analytic" else 255)
+            rgba = colour(engine, 0.45, 140 if ghost else 255)
         elif g.body in ("chassis", "sprung"):
             rgba = colour(engine, 1.0, 255)
         else:
             rgba = colour(engine, 0.8)
         # The ghost shows through the solid vehicle; a chassis drawn as its edges shows the units under it.
-        fill = "majorwireframe" if engine == "analytic" or g.body in ("chassis", "sprung") else "solid"
+        fill = "majorwireframe" if ghost or g.body in ("chassis", "sprung") else "solid"
         rr.log(Paths.geom(engine, g.body, g.name), geom_archetype(g, rgba, fill), static=True, recording=rec)
         if wheel and g.kind == "cylinder":
             R = g.size[0]

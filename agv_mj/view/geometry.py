@@ -70,7 +70,7 @@ def body_poses(sim, states: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     pos, quat = np.zeros((len(ids), k, 3)), np.zeros((len(ids), k, 4))
     for j in range(k):
         d.qpos[:] = qpos[j]
-        sim.set_ideal(m, ideal[j])
+        sim.forks.set(m, ideal[j])
         mujoco.mj_kinematics(m, d)
         pos[:, j] = d.xpos[ids]
         quat[:, j] = d.xquat[ids][:, [1, 2, 3, 0]]
@@ -108,8 +108,7 @@ def analytic_states(sim, trace, schedule) -> dict:
             qpos[:, adr(f"{u.name}_steer")] = np.arctan2(np.sin(psi), np.cos(psi) * np.cos(lam)) if lam else psi
         w = trace[f"{u.name}.omega_radps"]
         qpos[:, adr(f"{u.name}_spin")] = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
-    _, ideal = sim.controls(schedule, t)
-    return {"qpos": qpos, "ideal": ideal}
+    return {"qpos": qpos, "ideal": sim.controls(schedule, t).ideal}
 
 
 def axle_lines(spec, steer: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -46,14 +46,15 @@ def log_vehicle(rec, spec, steer: dict[str, float]) -> None:
 
     from agv_mj.formats.options import ModelOptions
     from agv_mj.mujoco.simulator import Simulator
+    from agv_mj.vehicle.prepared import prepare
 
-    sim = Simulator(spec, model_options=ModelOptions(steering="ideal"))
+    sim = Simulator(prepare(spec, ModelOptions(steering="ideal")))
     m = sim.model
     rr.log(Paths.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, recording=rec)
     engine = "mujoco"
     draw.log_geometry(rec, sim, engine)
     qpos = (m.key_qpos[sim.home] if m.nkey else m.qpos0)[None].copy()
-    ideal = np.array([[steer.get(name, 0.0) for name in sim.ideal_fork]])
+    ideal = np.array([[steer.get(name, 0.0) for name in sim.forks.names]])
     for body, (pos, quat) in body_poses(sim, {"qpos": qpos, "ideal": ideal}).items():
         rr.log(Paths.body(engine, body), rr.Transform3D(translation=pos[0], quaternion=quat[0]), static=True, recording=rec)
     # Labels at the wheel centres, the body axes, the mass centre.

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agv_mj.vehicle.prepared import prepare
 from agv_mj.view import draw
 from agv_mj.view.draw import TIMELINE, Paths, colour
 from agv_mj.view.geometry import analytic_states
@@ -39,23 +40,24 @@ def _states(sim, run) -> dict:
 
     spec = sim.spec
     names = [u.name for u in spec.units]
-    ideal = run.steer[:, [names.index(n) for n in sim.ideal_fork]]
+    ideal = run.steer[:, [names.index(n) for n in sim.forks.names]]
     if run.qpos is not None:
         return {"qpos": run.qpos, "ideal": ideal}
     q = run.states
     trace = {"time_s": run.time_s, "X_m": q[:, IX], "Y_m": q[:, IY], "yaw_rad": q[:, ITH], "roll_rad": q[:, IPHI]}
-    arr = sim.arr
+    arr = sim.vehicle.arrays
     heading = run.steer.copy()
     for j, i in enumerate(arr.sw_idx):
         heading[:, i] = q[:, NBODY + j]
     for i, n in enumerate(names):
         trace[f"{n}.steer_rad"] = heading[:, i]
         trace[f"{n}.omega_radps"] = run.omega[:, i]
-    sched = Schedule(duration_s=float(run.time_s[-1]), steer_rad={n: Signal.table(run.time_s, run.steer[:, names.index(n)]) for n in sim.ideal_fork} if len(run.time_s) > 1 else {})
+    sched = Schedule(duration_s=float(run.time_s[-1]), steer_rad={n: Signal.table(run.time_s, run.steer[:, names.index(n)]) for n in sim.forks.names} if len(run.time_s) > 1 else {})
     return analytic_states(sim, trace, sched)
 
 
-def log_tracking(spec, reference, runs: dict, rec) -> None:
+def log_tracking(vehicle, reference, runs: dict, rec) -> None:
+    """Send tracking runs of ``vehicle`` (a spec, or the prepared vehicle the runs used) to ``rec``."""
     import rerun as rr
 
     from agv_mj.mujoco.simulator import Simulator
@@ -64,7 +66,9 @@ def log_tracking(spec, reference, runs: dict, rec) -> None:
     tr = reference.track
     pts = np.column_stack([tr.x, tr.y, np.full(len(tr.x), 0.002)])[:: max(1, len(tr.x) // 4000)]
     rr.log(Paths.reference_path, rr.LineStrips3D([pts], colors=[[40, 200, 90]], radii=[0.004]), static=True, recording=rec)
-    sim = Simulator(spec)
+    vehicle = prepare(vehicle)
+    spec = vehicle.spec
+    sim = Simulator(vehicle)
     for engine, run in runs.items():
         times = [rr.TimeColumn(TIMELINE, duration=run.time_s)]
         draw.log_geometry(rec, sim, engine)
@@ -81,11 +85,12 @@ def log_tracking(spec, reference, runs: dict, rec) -> None:
                 rr.send_columns(path, indexes=times, columns=rr.Scalars.columns(scalars=run.current[:, i]), recording=rec)
 
 
-def write_recording(spec, reference, runs: dict, path) -> None:
+def write_recording(vehicle, reference, runs: dict, path) -> None:
     import rerun as rr
 
+    vehicle = prepare(vehicle)
     rec = rr.RecordingStream(APPLICATION_ID)
-    rec.set_sinks(rr.FileSink(str(path)), default_blueprint=blueprint(spec, runs))
-    log_tracking(spec, reference, runs, rec)
+    rec.set_sinks(rr.FileSink(str(path)), default_blueprint=blueprint(vehicle.spec, runs))
+    log_tracking(vehicle, reference, runs, rec)
     rec.flush()
     rec.disconnect()
