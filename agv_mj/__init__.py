@@ -13,9 +13,16 @@ from agv_mj.version import __version__
 
 _API = ("load_vehicle", "load_case", "prepare", "simulate", "compare", "build_mujoco", "mjcf")
 _TYPES = {
-    "Schedule": "agv_mj.formats.signals", "Signal": "agv_mj.formats.signals", "Trace": "agv_mj.formats.trace", "VehicleSpec": "agv_mj.formats.vehicle",
-    "ModelOptions": "agv_mj.formats.options", "AnalyticOptions": "agv_mj.formats.options", "MujocoOptions": "agv_mj.formats.options",
-    "PreparedVehicle": "agv_mj.vehicle.prepared", "SpecError": "agv_mj.errors", "EngineError": "agv_mj.errors",
+    "Schedule": "agv_mj.formats.signals",
+    "Signal": "agv_mj.formats.signals",
+    "Trace": "agv_mj.formats.trace",
+    "VehicleSpec": "agv_mj.formats.vehicle",
+    "ModelOptions": "agv_mj.formats.options",
+    "AnalyticOptions": "agv_mj.formats.options",
+    "MujocoOptions": "agv_mj.formats.options",
+    "PreparedVehicle": "agv_mj.vehicle.prepared",
+    "SpecError": "agv_mj.errors",
+    "EngineError": "agv_mj.errors",
 }
 
 __all__ = ["__version__", *_API, *_TYPES]

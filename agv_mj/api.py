@@ -60,7 +60,16 @@ def simulate(
 
     ``progress``: called with the fraction done as the run goes.
     """
-    return engines.simulate(prepare(vehicle, model=model), schedule, engine=engine, analytic=analytic, mujoco=mujoco, duration_s=duration_s, output_dt_s=output_dt_s, progress=progress)
+    return engines.simulate(
+        prepare(vehicle, model=model),
+        schedule,
+        engine=engine,
+        analytic=analytic,
+        mujoco=mujoco,
+        duration_s=duration_s,
+        output_dt_s=output_dt_s,
+        progress=progress,
+    )
 
 
 def compare(case):
@@ -77,7 +86,9 @@ def build_mujoco(vehicle, *, mujoco: MujocoOptions | None = None, model: ModelOp
     return Simulator(prepare(vehicle, model=model), options=mujoco or MujocoOptions()).model
 
 
-def mjcf(vehicle, *, mujoco: MujocoOptions | None = None, model: ModelOptions | None = None, force_law: Literal["plugin", "none"] = "plugin") -> dict[str, str]:
+def mjcf(
+    vehicle, *, mujoco: MujocoOptions | None = None, model: ModelOptions | None = None, force_law: Literal["plugin", "none"] = "plugin"
+) -> dict[str, str]:
     """The vehicle as MJCF files, Menagerie-style: ``{"<name>.xml": robot, "scene.xml": scene}``."""
     from agv_mj.mujoco.export import mjcf_files
 

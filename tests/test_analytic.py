@@ -142,7 +142,10 @@ def test_steady_cornering_matches_linear_bicycle_model():
     # stability limit that check_step guards.
     model = Model(spec)
     delta, I = 0.01, 4.0
-    sched = Schedule(current_A={"rl": Signal.constant(I), "rr": Signal.constant(I)}, steer_rad={"fl": Signal.constant(delta), "fr": Signal.constant(delta)})
+    sched = Schedule(
+        current_A={"rl": Signal.constant(I), "rr": Signal.constant(I)},
+        steer_rad={"fl": Signal.constant(delta), "fr": Signal.constant(delta)},
+    )
     q0 = model.initial_state(1)
     q0[0, IU] = 1.7  # start near the speed where drive balances motor damping
     t, Q = integrate_compiled(model, sched, 2.0, options=AO(dt_s=4e-4, check_step=False), q0=q0)
@@ -227,7 +230,10 @@ def test_rk4_converges_from_rest_through_the_blend():
     model = Model(spec)
     inp = spec.inputs
     ref = integrate_compiled(model, inp, 0.4, options=AO(dt_s=1.25e-4), output_dt_s=0.4)[1][-1]
-    errs = [np.max(np.abs(integrate_compiled(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4)[1][-1] - ref)) for dt in (4e-3, 2e-3, 1e-3)]
+    errs = [
+        np.max(np.abs(integrate_compiled(model, inp, 0.4, options=AO(dt_s=dt, check_step=False), output_dt_s=0.4)[1][-1] - ref))
+        for dt in (4e-3, 2e-3, 1e-3)
+    ]
     assert all(errs[i] / errs[i + 1] > 6 for i in range(2)), errs
 
 
@@ -247,7 +253,14 @@ def test_adaptive_integrator_meets_its_tolerance():
 
 def roll_vehicle(ms):
     doc = vehicle([steered("front", 0.5, 0.0, kind="steering"), driving("rl", -0.3, 0.25), driving("rr", -0.3, -0.25)], dof=4, mass=80.0)
-    doc["body"].update(sprung_mass_kg=ms, sprung_cg_above_roll_axis_m=0.25, roll_inertia_kgm2=3.0, roll_stiffness_Nm_per_rad=1500.0, roll_damping_Nms_per_rad=60.0, roll_axis_height_m=0.2)
+    doc["body"].update(
+        sprung_mass_kg=ms,
+        sprung_cg_above_roll_axis_m=0.25,
+        roll_inertia_kgm2=3.0,
+        roll_stiffness_Nm_per_rad=1500.0,
+        roll_damping_Nms_per_rad=60.0,
+        roll_axis_height_m=0.2,
+    )
     return parse_spec(doc)
 
 
@@ -299,7 +312,8 @@ def test_inverse_kinematics_gives_zero_side_slip():
 def test_inverse_kinematics_type_b_zero_side_slip():
     units = [
         steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": 0.02, "column_length_m": 0.2, "inclination_rad": 0.3}),
-        driving("l", -0.2, 0.25), driving("r", -0.2, -0.25),
+        driving("l", -0.2, 0.25),
+        driving("r", -0.2, -0.25),
     ]
     spec = parse_spec(vehicle(units))
     model = Model(spec)
@@ -312,8 +326,12 @@ def test_inverse_kinematics_type_b_zero_side_slip():
 
 def test_inverse_kinematics_then_forward_keeps_slip_small():
     """Steer by IK for a constant turn ratio r/u; forward simulation follows it with slip ~ 0."""
-    units = [steered("front", 0.4, 0.0), steered("rear", -0.4, 0.0),
-             caster("l", 0.0, 0.25, trail=0.03), caster("r", 0.0, -0.25, trail=0.03)]
+    units = [
+        steered("front", 0.4, 0.0),
+        steered("rear", -0.4, 0.0),
+        caster("l", 0.0, 0.25, trail=0.03),
+        caster("r", 0.0, -0.25, trail=0.03),
+    ]
     spec = parse_spec(vehicle(units))
     ratio = 0.5  # desired r / u [1/m]
     ik = inverse_kinematics(spec, 1.0, 0.0, ratio)

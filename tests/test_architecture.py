@@ -97,7 +97,7 @@ def test_no_import_circle():
         state[n] = 1
         for d in sorted(graph[n]):
             if state.get(d) == 1:
-                cycles.append(" -> ".join(stack[stack.index(d):] + [d]))
+                cycles.append(" -> ".join(stack[stack.index(d) :] + [d]))
             elif d not in state:
                 visit(d, stack + [d])
         state[n] = 2

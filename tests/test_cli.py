@@ -94,8 +94,16 @@ def test_simulate_writes_a_trace_with_the_documented_columns(tmp_path, capsys):
     [
         (["-o", "out.txt"], None, "valid choices: .csv, .npz"),
         (["-o", "out.csv", "--duration", "-1"], None, "command line: --duration = -1.0: must be > 0"),
-        (["-o", "out.csv", "--inputs", "in.toml"], '[inputs.current_A]\nlefft = { type = "step", after = 1.0 }\n', "inputs.current_A.lefft"),
-        (["-o", "out.csv", "--inputs", "in.toml"], '[inputs.current_A]\nleft = { type = "stpe", after = 1.0 }\n', "valid choices: constant, step, ramp, table, sine"),
+        (
+            ["-o", "out.csv", "--inputs", "in.toml"],
+            '[inputs.current_A]\nlefft = { type = "step", after = 1.0 }\n',
+            "inputs.current_A.lefft",
+        ),
+        (
+            ["-o", "out.csv", "--inputs", "in.toml"],
+            '[inputs.current_A]\nleft = { type = "stpe", after = 1.0 }\n',
+            "valid choices: constant, step, ramp, table, sine",
+        ),
     ],
 )
 def test_simulate_bad_input_writes_nothing(tmp_path, extra, inputs_text, expect, capsys, monkeypatch):

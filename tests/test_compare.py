@@ -3,21 +3,21 @@
 from __future__ import annotations
 
 import os
-from dataclasses import replace
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from agv_mj.compare.case import load_case
 from agv_mj.cli import main
+from agv_mj.compare.case import load_case
 from agv_mj.compare.claims import run_check
 from agv_mj.errors import SpecError
-from agv_mj.testing import ParityError, assert_parity
 from agv_mj.formats.case import Check
 from agv_mj.formats.trace import Trace
+from agv_mj.testing import ParityError, assert_parity
 
 ROOT = Path(__file__).parent.parent
 MODEL = (ROOT / "models" / "concic2.toml").as_posix()
@@ -137,7 +137,10 @@ def test_rrd_verifies_with_the_rerun_cli(tmp_path):
         (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "settles"\nsignals = ["u_mps"]\ntol = 0.01\n', "checks[0].threshold"),
         (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "grows"\nsignals = ["u_mps"]\nholds = "no"\n', "checks[0].reason"),
         (lambda s: s.replace("duration_s = 0.3", "duration_s = 0.3\ndurration = 1"), "did you mean 'duration_s'"),
-        (lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "bigger"\nsignals = ["u_mps"]\n', "valid choices: near_zero, settles, decays, grows, larger"),
+        (
+            lambda s: s + '\n[[checks]]\nclaim = "x"\nkind = "bigger"\nsignals = ["u_mps"]\n',
+            "valid choices: near_zero, settles, decays, grows, larger",
+        ),
     ],
 )
 def test_bad_case_one_line_per_problem_nothing_written(tmp_path, capsys, edit, expect):
@@ -194,11 +197,15 @@ def test_check_larger():
 def test_pytest_plugin_collects_user_cases(tmp_path):
     small_case(tmp_path)
     (tmp_path / "not_a_case.toml").write_text('name = "x"\n')
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "1 passed" in r.stdout
     small_case(tmp_path, tol="max_abs = 1e-12")
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path
+    )
     assert r.returncode == 1
     assert "u_mps: max error" in r.stdout
 

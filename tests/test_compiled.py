@@ -119,8 +119,13 @@ def test_steering_jump_rematches_like_the_reference(path):
 
 @pytest.mark.parametrize(
     "sig",
-    [Signal.constant(1.5), Signal.step(2.0, time_s=0.3, before=-1.0), Signal.ramp(3.0, start_s=0.2, end_s=0.7, frm=-1.0),
-     Signal.table([0.0, 0.1, 0.5, 0.9], [0.0, 2.0, -1.0, 4.0]), Signal.sine(0.4, 1.3, phase_rad=0.2, offset=0.1, start_s=0.25)],
+    [
+        Signal.constant(1.5),
+        Signal.step(2.0, time_s=0.3, before=-1.0),
+        Signal.ramp(3.0, start_s=0.2, end_s=0.7, frm=-1.0),
+        Signal.table([0.0, 0.1, 0.5, 0.9], [0.0, 2.0, -1.0, 4.0]),
+        Signal.sine(0.4, 1.3, phase_rad=0.2, offset=0.1, start_s=0.25),
+    ],
     ids=lambda s: s.type,
 )
 def test_signals_evaluate_like_the_reference(sig):
@@ -166,7 +171,14 @@ def test_adaptive_runs_agree_within_the_tolerance():
 
 def test_batch_runs_equal_single_runs():
     spec = load_spec(ROOT / "models" / "concic3.toml")
-    scheds = [Schedule(duration_s=0.5, current_A={"front": Signal.constant(c), "rear": Signal.constant(c)}, steer_rad={"front": Signal.step(0.05 * k, time_s=0.2)}) for k, c in enumerate((1.0, 2.0, 3.0, 4.0))]
+    scheds = [
+        Schedule(
+            duration_s=0.5,
+            current_A={"front": Signal.constant(c), "rear": Signal.constant(c)},
+            steer_rad={"front": Signal.step(0.05 * k, time_s=0.2)},
+        )
+        for k, c in enumerate((1.0, 2.0, 3.0, 4.0))
+    ]
     batch = simulate_batch([spec] * 4, scheds, 0.5, workers=2)
     for s, tr in zip(scheds, batch):
         one = simulate(spec, s, duration_s=0.5)

@@ -83,9 +83,15 @@ def test_scaled_speed():
 @pytest.mark.parametrize(
     "text, expect",
     [
-        ('[path]\nname="x"\n[[segments]]\ntype="arc"\nradius_m=1.0\nangle_rad=0.0\n[speed]\ncruise_mps=0.1\n', "segments[0].angle_rad = 0.0: must not be 0"),
+        (
+            '[path]\nname="x"\n[[segments]]\ntype="arc"\nradius_m=1.0\nangle_rad=0.0\n[speed]\ncruise_mps=0.1\n',
+            "segments[0].angle_rad = 0.0: must not be 0",
+        ),
         ('[path]\nname="x"\n[[segments]]\ntype="spiral"\nlength_m=1.0\n[speed]\ncruise_mps=0.1\n', "segments[0].type = 'spiral'"),
-        ('[path]\nname="x"\n[[segments]]\ntype="straight"\nlength_m=1.0\n[speed]\ncruise_mps=0.1\n[[stops]]\nat_m=2.0\n', "stops[0].at_m = 2.0: must lie before the path's end at 1 m"),
+        (
+            '[path]\nname="x"\n[[segments]]\ntype="straight"\nlength_m=1.0\n[speed]\ncruise_mps=0.1\n[[stops]]\nat_m=2.0\n',
+            "stops[0].at_m = 2.0: must lie before the path's end at 1 m",
+        ),
         ('[path]\nname="x"\nsegments=[]\n[speed]\ncruise_mps=0.1\n', "segments"),
     ],
 )
@@ -104,7 +110,9 @@ def test_bad_path_files_one_line_each(tmp_path, capsys, text, expect):
 
 
 def _roundtrip(name):
-    """Desired outputs u(t), r(t) (or u(t) alone) as smooth closed forms; currents from the inverse dynamics at the actual state in every stage."""
+    """Desired outputs u(t), r(t) (or u(t) alone) as smooth closed forms; currents from the inverse dynamics at the actual state in every
+    stage.
+    """
     spec = spec_of(name)
     model = Model(spec)
     inv = InverseDynamics(model)
@@ -208,11 +216,19 @@ def test_linearisation_against_the_single_track_model():
     x = px[0]
     m = spec.body.mass_kg
     y = py[0]
-    damp = np.array([u.motor.viscous_damping_Nms_per_rad * u.motor.gear_ratio**2 / u.radius_m**2 + u.rolling_resistance.k1 * u.rolling_resistance.k2_s_per_m * F for u, F in zip(spec.units, arr.F_static)])
-    expect = np.array([
-        [-C.sum() / (Mvv * U), -(C * x).sum() / (Mvv * U) - m * U / Mvv],
-        [-(C * x).sum() / (Mrr * U), (-(C * x * x).sum() / U - (damp * y * y).sum()) / Mrr],
-    ])
+    damp = np.array(
+        [
+            u.motor.viscous_damping_Nms_per_rad * u.motor.gear_ratio**2 / u.radius_m**2
+            + u.rolling_resistance.k1 * u.rolling_resistance.k2_s_per_m * F
+            for u, F in zip(spec.units, arr.F_static)
+        ]
+    )
+    expect = np.array(
+        [
+            [-C.sum() / (Mvv * U), -(C * x).sum() / (Mvv * U) - m * U / Mvv],
+            [-(C * x).sum() / (Mrr * U), (-(C * x * x).sum() / U - (damp * y * y).sum()) / Mrr],
+        ]
+    )
     got = A[np.ix_([IV, IR], [IV, IR])]
     assert got == pytest.approx(expect, rel=1e-6, abs=1e-6 * np.abs(expect).max())
     # Currents: u' per ampere c / M_uu, r' per ampere -y_k c / M_rr (exact: the model is affine in them).

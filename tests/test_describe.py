@@ -44,7 +44,12 @@ TYPES = {
         (2, 0),
     ),
     "car-like (1,1)": (
-        [driving("rl", -0.5, 0.3), driving("rr", -0.5, -0.3), steered("fl", 0.5, 0.3, kind="steering"), steered("fr", 0.5, -0.3, kind="steering")],
+        [
+            driving("rl", -0.5, 0.3),
+            driving("rr", -0.5, -0.3),
+            steered("fl", 0.5, 0.3, kind="steering"),
+            steered("fr", 0.5, -0.3, kind="steering"),
+        ],
         (1, 1),
     ),
     "one steered wheel plus casters (2,1)": (
@@ -60,8 +65,10 @@ TYPES = {
         (3, 0),
     ),
     "powered casters (3,0)": (
-        [steered(n, x, y, steering={"type": "B", "offset_m": 0.04, "column_length_m": 0.1, "inclination_rad": 0.0})
-         for n, x, y in (("a", 0.4, 0.0), ("b", -0.2, 0.3), ("c", -0.2, -0.3))],
+        [
+            steered(n, x, y, steering={"type": "B", "offset_m": 0.04, "column_length_m": 0.1, "inclination_rad": 0.0})
+            for n, x, y in (("a", 0.4, 0.0), ("b", -0.2, 0.3), ("c", -0.2, -0.3))
+        ],
         (3, 0),
     ),
 }

@@ -5,8 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from agv_mj.formats.reference import declared_paths
 from agv_mj.formats.docs import stale
+from agv_mj.formats.reference import declared_paths
 from agv_mj.formats.vehicle import VehicleSpec
 
 DOCS = Path(__file__).parent.parent / "docs"

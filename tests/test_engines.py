@@ -145,10 +145,13 @@ def test_trace_force_columns_equal_the_python_law(base):
     m, law = sim.model, sim.law
     d = sim.initial_data()
     # A turning, accelerating run: every wheel rolls, slips sideways, the casters swivel.
-    sched = Schedule(current_A={"front": Signal.constant(3.0), "rear": Signal.constant(2.0)}, steer_rad={"front": Signal.constant(0.3), "rear": Signal.constant(-0.2)})
+    sched = Schedule(
+        current_A={"front": Signal.constant(3.0), "rear": Signal.constant(2.0)},
+        steer_rad={"front": Signal.constant(0.3), "rear": Signal.constant(-0.2)},
+    )
     compared = 0
     with installed(law):
-        for k in range(1, 6):
+        for _ in range(5):
             c = sim.controls(sched, np.array([0.0]))
             d.ctrl[:] = c.ctrl[0]
             sim.forks.set(m, c.ideal[0])
@@ -216,3 +219,28 @@ def test_a_prepared_vehicle_caches_what_it_derives():
     assert v.stable_step(stability.EULER_LIMIT) * v.stiffest_rate <= stability.EULER_LIMIT
     built = []
     assert v.memo("x", lambda: built.append(1) or "X") == "X" and v.memo("x", lambda: built.append(1) or "Y") == "X" and built == [1]
+
+
+def test_schema_emits_the_entry_limits_the_validator_enforces():
+    """A table signal of 100 001 samples: refused by the validator and by the JSON Schema (maxItems), alike."""
+    import jsonschema
+
+    from agv_mj.formats.schema import vehicle_schema
+    from agv_mj.formats.validate import parse
+    from agv_mj.formats.vehicle import VehicleSpec
+
+    doc = {"name": "x", "body": {"mass_kg": 10.0, "cg_height_m": 0.1, "yaw_inertia_kgm2": 1.0}}
+    n = 100_001
+    doc["inputs"] = {"current_A": {"left": {"type": "table", "time_s": list(range(n)), "value": [0.0] * n}}}
+    schema = vehicle_schema()
+
+    def limits(errors):
+        for e in errors:
+            yield from ([e.validator] if e.validator == "maxItems" else [])
+            yield from limits(e.context or [])
+
+    assert "maxItems" in set(limits(jsonschema.Draft202012Validator(schema).iter_errors(doc))), (
+        "the schema does not limit the table's length"
+    )
+    with pytest.raises(SpecError, match="100000 entries"):
+        parse(VehicleSpec, doc, "x.toml")

@@ -30,7 +30,9 @@ DELETE = "<delete this key>"
 # Values that are wrong somewhere: wrong types, non-finite, absurd magnitudes, empty things.
 BAD_VALUES = st.one_of(
     st.sampled_from([DELETE, [], {}, [1, 2], {"a": 1}, "", "x", True, -1, 0, 1e300, -1e300, 1e-300, 10**18]),
-    st.text(max_size=8), st.floats(allow_nan=False, allow_infinity=False, min_value=-1e12, max_value=1e12), st.integers(-10, 10),
+    st.text(max_size=8),
+    st.floats(allow_nan=False, allow_infinity=False, min_value=-1e12, max_value=1e12),
+    st.integers(-10, 10),
 )
 
 
@@ -117,16 +119,28 @@ def test_random_bad_field_in_a_case_file(tmp_path, data):
 
 
 @SETTINGS
-@given(flag=st.sampled_from(["--duration", "--output-dt", "--dt", "--timestep", "--v-eps", "--tau-slip", "--rtol", "--omega-eps"]),
-       value=st.sampled_from(["inf", "-inf", "nan", "0", "-1", "1e400", "abc", "", "1e-300", "1e12"]),
-       engine=st.sampled_from(["analytic", "mujoco"]))
+@given(
+    flag=st.sampled_from(["--duration", "--output-dt", "--dt", "--timestep", "--v-eps", "--tau-slip", "--rtol", "--omega-eps"]),
+    value=st.sampled_from(["inf", "-inf", "nan", "0", "-1", "1e400", "abc", "", "1e-300", "1e12"]),
+    engine=st.sampled_from(["analytic", "mujoco"]),
+)
 def test_random_bad_flag(tmp_path, flag, value, engine):
     rc, lines, before, after = run_cli(["simulate", str(MODEL), "--engine", engine, "-o", str(tmp_path / "t.npz"), flag, value], tmp_path)
     assert_clean_refusal(rc, lines, before, after, allow_ok=False)
 
 
 @SETTINGS
-@given(key=st.sampled_from(["[sweep]\nbogus = 1", "[grid]\n\"body.mass_kg\" = [\"a\"]", "[grid]\n\"body.nope\" = [1.0]", "[sweep]\nduration_s = -1", "[grid]\n\"body.mass_kg\" = []"]))
+@given(
+    key=st.sampled_from(
+        [
+            "[sweep]\nbogus = 1",
+            '[grid]\n"body.mass_kg" = ["a"]',
+            '[grid]\n"body.nope" = [1.0]',
+            "[sweep]\nduration_s = -1",
+            '[grid]\n"body.mass_kg" = []',
+        ]
+    )
+)
 def test_bad_sweep_files(tmp_path, key):
     text = (ROOT / "sweeps" / "concic3_current_cornering.toml").read_text().replace("../models/", str(ROOT / "models") + "/")
     table, _, line = key.partition("\n")
@@ -144,7 +158,10 @@ def test_bad_sweep_files(tmp_path, key):
         (["simulate", str(MODEL), "-o", "{tmp}/t.csv", "--duration", "20000"], "at most 1e+06 fit in memory"),
         (["simulate", str(MODEL), "-o", "{tmp}/t.csv", "--duration", "0.105"], "is not a multiple of output_dt_s"),
         (["simulate", str(MODEL), "-o", "{tmp}/t.csv", "--duration", "0.001"], "is shorter than output_dt_s"),
-        (["simulate", str(MODEL), "--engine", "mujoco", "-o", "{tmp}/t.csv", "--duration", "0.1", "--timestep", "3e-4"], "must divide output_dt_s"),
+        (
+            ["simulate", str(MODEL), "--engine", "mujoco", "-o", "{tmp}/t.csv", "--duration", "0.1", "--timestep", "3e-4"],
+            "must divide output_dt_s",
+        ),
         (["simulate", str(MODEL), "-o", "{tmp}/t.csv", "--duration", "100", "--dt", "1e-6"], "steps; at most"),
         (["simulate", str(MODEL), "-o", "{tmp}/no/such/t.csv"], "folder"),
         (["simulate", str(MODEL), "--inputs", "{tmp}/same.csv", "-o", "{tmp}/same.csv"], "input"),
@@ -162,22 +179,43 @@ def test_limits_and_outputs_are_refused_first(tmp_path, argv, expect):
 def test_every_shipped_model_runs_on_both_engines_with_defaults(tmp_path):
     for p in sorted((ROOT / "models").glob("*.toml")):
         for engine in ("analytic", "mujoco"):
-            rc, lines, _, _ = run_cli(["simulate", str(p), "--engine", engine, "-o", str(tmp_path / f"{p.stem}_{engine}.npz"), "--duration", "0.3"], tmp_path)
+            rc, lines, _, _ = run_cli(
+                ["simulate", str(p), "--engine", engine, "-o", str(tmp_path / f"{p.stem}_{engine}.npz"), "--duration", "0.3"], tmp_path
+            )
             assert rc == 0, (p.name, engine, lines)
 
 
 def test_mujoco_instability_is_an_error_and_no_log_file(tmp_path, monkeypatch):
     """A slip time constant far below the step: MuJoCo's state blows up; agv-mj says so, and writes no MUJOCO_LOG.TXT."""
     monkeypatch.chdir(tmp_path)
-    rc, lines, _, _ = run_cli(["simulate", "concic3", "--engine", "mujoco", "-o", str(tmp_path / "t.csv"), "--duration", "0.5", "--tau-slip", "1e-6"], tmp_path)
+    rc, lines, _, _ = run_cli(
+        ["simulate", "concic3", "--engine", "mujoco", "-o", str(tmp_path / "t.csv"), "--duration", "0.5", "--tau-slip", "1e-6"], tmp_path
+    )
     assert rc == 2 and any("MuJoCo stopped the run" in line or "beyond its range" in line for line in lines), lines
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
 def test_stiff_servo_beyond_its_range_is_reported(tmp_path):
     """Servo steering at a step far too long for its gains overshoots past the column's limits: an error, not a trace."""
-    rc, lines, _, _ = run_cli(["simulate", "concic3", "--engine", "mujoco", "--steering", "servo", "-o", str(tmp_path / "t.csv"), "--duration", "0.5",
-                               "--timestep", "0.01", "--output-dt", "0.01"], tmp_path)
+    rc, lines, _, _ = run_cli(
+        [
+            "simulate",
+            "concic3",
+            "--engine",
+            "mujoco",
+            "--steering",
+            "servo",
+            "-o",
+            str(tmp_path / "t.csv"),
+            "--duration",
+            "0.5",
+            "--timestep",
+            "0.01",
+            "--output-dt",
+            "0.01",
+        ],
+        tmp_path,
+    )
     assert rc == 2, lines
     assert any(re.search(r"beyond its range|MuJoCo stopped the run|too long", line) for line in lines), lines
 
@@ -189,7 +227,8 @@ def test_interrupted_write_leaves_the_old_output_and_no_temporary_file(tmp_path)
         "import os, signal, threading, time\n"
         "from agv_mj.cli import main\n"
         "threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
-        f"raise SystemExit(main(['simulate', 'concic2', '--engine', 'analytic', '--analytic-engine', 'numpy', '-o', {str(out)!r}, '--duration', '60']))\n"
+        f"raise SystemExit(main(['simulate', 'concic2', '--engine', 'analytic', '--analytic-engine', 'numpy', '-o', "
+        f"{str(out)!r}, '--duration', '60']))\n"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 130, r.stderr
@@ -200,8 +239,11 @@ def test_interrupted_write_leaves_the_old_output_and_no_temporary_file(tmp_path)
 
 def test_sigterm_is_handled_like_an_interrupt(tmp_path):
     out = tmp_path / "t.npz"
-    p = subprocess.Popen([sys.executable, "-m", "agv_mj", "simulate", "concic2", "--analytic-engine", "numpy", "-o", str(out), "--duration", "60"],
-                         stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "agv_mj", "simulate", "concic2", "--analytic-engine", "numpy", "-o", str(out), "--duration", "60"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(2.0)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)

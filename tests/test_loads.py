@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agv_mj.vehicle import loads
 from agv_mj.formats.vehicle import GRAVITY_MPS2
+from agv_mj.vehicle import loads
 from agv_mj.vehicle.load import parse_spec
 from helpers import caster, driving, steered, vehicle
 

@@ -96,7 +96,11 @@ def test_commanded_steering_is_tracked():
 
 
 def test_trailing_caster_swings_round_to_the_direction_of_travel():
-    units = [driving("l", 0.0, 0.25), driving("r", 0.0, -0.25), caster("c", -0.4, 0.0, trail=0.04, caster={"trail_m": 0.04, "initial_angle_rad": 1.5})]
+    units = [
+        driving("l", 0.0, 0.25),
+        driving("r", 0.0, -0.25),
+        caster("c", -0.4, 0.0, trail=0.04, caster={"trail_m": 0.04, "initial_angle_rad": 1.5}),
+    ]
     spec = parse_spec(vehicle(units))
     sched = Schedule(current_A={"l": Signal.constant(3.0), "r": Signal.constant(3.0)})
     tr = mujoco_run(spec, sched, 3.0)
@@ -181,7 +185,13 @@ def test_wheel_that_does_not_reach_the_floor_is_reported():
 
 
 def test_inclination_of_90_degrees_is_refused_before_mujoco():
-    doc = vehicle([steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2, "inclination_rad": 1.6}), driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)])
+    doc = vehicle(
+        [
+            steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2, "inclination_rad": 1.6}),
+            driving("l", -0.2, 0.25),
+            driving("r", -0.2, -0.25),
+        ]
+    )
     with pytest.raises(SpecError, match="inclination_rad"):
         parse_spec(doc)
 
@@ -189,8 +199,11 @@ def test_inclination_of_90_degrees_is_refused_before_mujoco():
 def test_type_b_column_keeps_true_geometry():
     """The MuJoCo Type B wheel turns about the inclined column; its ground heading is atan(cos(l) tan(delta))."""
     lam = 0.3
-    units = [steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": 0.02, "column_length_m": 0.2, "inclination_rad": lam}),
-             driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)]
+    units = [
+        steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": 0.02, "column_length_m": 0.2, "inclination_rad": lam}),
+        driving("l", -0.2, 0.25),
+        driving("r", -0.2, -0.25),
+    ]
     spec = parse_spec(vehicle(units))
     tr = mujoco_run(spec, Schedule(steer_rad={"f": Signal.constant(0.4)}), 0.5)
     assert tr["f.steer_rad"][-1] == pytest.approx(np.arctan(np.cos(lam) * np.tan(0.4)), abs=3e-3)

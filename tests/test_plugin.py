@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from pathlib import Path
-
-import re
 
 import mujoco
 import numpy as np
@@ -49,7 +48,9 @@ def test_plugin_equals_python_reference_at_every_step(name, opts, model):
                 d.ctrl[:] = ctrl[step]
                 sim.forks.set(sim.model, ideal[step])
                 sim.step(d)
-            assert np.array_equal(dp.qpos, dy.qpos) and np.array_equal(dp.qvel, dy.qvel), f"step {step}: max |plugin - python| = {np.max(np.abs(dp.qvel - dy.qvel)):.3g}"
+            assert np.array_equal(dp.qpos, dy.qpos) and np.array_equal(dp.qvel, dy.qvel), (
+                f"step {step}: max |plugin - python| = {np.max(np.abs(dp.qvel - dy.qvel)):.3g}"
+            )
     if opts.load == "contact":
         np.testing.assert_array_equal(dp.plugin_state, sy.law.F_z)
         assert abs(dp.plugin_state.sum() - spec.weight_N) < 0.05 * spec.weight_N
@@ -133,7 +134,7 @@ def test_sweep_batch_equals_individual_runs(tmp_path):
     sw_file = tmp_path / "sw.toml"
     sw_file.write_text(
         f"""[sweep]
-model = "{(MODELS / 'concic3.toml').as_posix()}"
+model = "{(MODELS / "concic3.toml").as_posix()}"
 duration_s = 0.3
 [grid]
 "inputs.current_A.front.after" = [2.0, 4.0]
@@ -186,7 +187,10 @@ def _spec_with(config_edit, instance=0):
         (lambda c: c.update(cornering="abc"), "attribute 'cornering' = \"abc\": value 1 is not a finite number"),
         (lambda c: c.update(cornering="4000 4000 -4000 0"), "attribute 'cornering' = -4000 must be >= 0"),
         (lambda c: c.update(cornering="4000 4000 0"), "attribute 'cornering' has 3 numbers but the instance is on 4 wheel bodies"),
-        (lambda c: c.update(k1=" ".join(["0.007"] * 60)), "attribute 'k1' has 60 numbers but the instance is on 4 wheel bodies"),  # never written past the wheels
+        (
+            lambda c: c.update(k1=" ".join(["0.007"] * 60)),
+            "attribute 'k1' has 60 numbers but the instance is on 4 wheel bodies",
+        ),  # never written past the wheels
         (lambda c: c.update(tau_slip="0"), "attribute 'tau_slip' = 0 must be > 0"),
         (lambda c: c.update(v_eps="1e-300"), "attribute 'v_eps' = 1e-300 must be >= 1e-09"),
         (lambda c: c.update(v_eps="nan"), "attribute 'v_eps' = \"nan\" is not a finite number"),
@@ -264,4 +268,3 @@ def test_exported_scene_is_the_engine_model_bit_for_bit(tmp_path, name, opts):
         mujoco.mj_step(m, d1)
         mujoco.mj_step(sim.model, d2)
     assert np.array_equal(d1.qpos, d2.qpos) and np.array_equal(d1.qvel, d2.qvel)
-

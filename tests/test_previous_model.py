@@ -17,7 +17,9 @@ PREVIOUS = Path(__file__).parent / "data" / "d63fa72"
 @pytest.mark.parametrize("engine", ["compiled", "numpy"])
 @pytest.mark.parametrize("model", ["concic2", "six_wheel_agv"])
 def test_lumped_smooth_reproduces_the_previous_newton_euler_model(model, engine):
-    tr = analytic_run(load_spec(ROOT / "models" / f"{model}.toml"), None, 2.0, regularisation="smooth", unit_masses="lumped", dt_s=5e-4, engine=engine)
+    tr = analytic_run(
+        load_spec(ROOT / "models" / f"{model}.toml"), None, 2.0, regularisation="smooth", unit_masses="lumped", dt_s=5e-4, engine=engine
+    )
     with np.load(PREVIOUS / f"{model}_analytic.npz") as ref:
         assert set(ref.files) <= set(tr.names)
         for col in ref.files:

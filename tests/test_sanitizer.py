@@ -49,9 +49,23 @@ def driver(tmp_path_factory):
     inc = Path(mujoco.__file__).parent
     lib = inc / f"libmujoco.so.{mujoco.__version__}"
     out = tmp_path_factory.mktemp("asan") / "driver"
-    cmd = [CC, "-g", "-O1", "-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined",
-           "-o", str(out), str(ROOT / "tests/native/driver.c"), str(ROOT / "agv_mj/native/wheel_law.c"),
-           f"-I{inc / 'include'}", f"-I{ROOT / 'agv_mj/native'}", str(lib), f"-Wl,-rpath,{inc}", "-lm"]
+    cmd = [
+        CC,
+        "-g",
+        "-O1",
+        "-fsanitize=address,undefined",
+        "-fno-omit-frame-pointer",
+        "-fno-sanitize-recover=undefined",
+        "-o",
+        str(out),
+        str(ROOT / "tests/native/driver.c"),
+        str(ROOT / "agv_mj/native/wheel_law.c"),
+        f"-I{inc / 'include'}",
+        f"-I{ROOT / 'agv_mj/native'}",
+        str(lib),
+        f"-Wl,-rpath,{inc}",
+        "-lm",
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return out
@@ -78,7 +92,9 @@ def test_models_and_bad_configurations_run_clean_under_the_sanitizers(driver, tm
         f = tmp_path / f"bad_{name}.xml"
         f.write_text(_bad_xml(good, edit))
         files[f.name] = expect
-    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    env = dict(
+        os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+    )
     r = subprocess.run([str(driver), "500", *[str(tmp_path / n) for n in files]], capture_output=True, text=True, env=env, timeout=600)
     assert "Sanitizer" not in r.stderr and "runtime error" not in r.stderr, r.stderr[-4000:]
     assert "mju_error" not in r.stderr, r.stderr

@@ -84,8 +84,11 @@ def test_type_b_effective_geometry():
     """Thesis eq. 2.17-2.18: Delta = d cos(l) + L sin(l), b = L cos(l) - d sin(l)."""
     lam, d, L = 0.3, 0.02, 0.2
     doc = vehicle(
-        [steered("front", 0.5, 0.0, steering={"type": "B", "offset_m": d, "column_length_m": L, "inclination_rad": lam}),
-         driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)]
+        [
+            steered("front", 0.5, 0.0, steering={"type": "B", "offset_m": d, "column_length_m": L, "inclination_rad": lam}),
+            driving("l", -0.2, 0.25),
+            driving("r", -0.2, -0.25),
+        ]
     )
     u = parse_spec(doc).unit("front")
     assert u.offset_m == pytest.approx(d * math.cos(lam) + L * math.sin(lam))
@@ -94,8 +97,13 @@ def test_type_b_effective_geometry():
 
 
 def test_type_a_offset_points_outwards():
-    doc = vehicle([steered("fl", 0.3, 0.2, steering={"type": "A", "offset_m": 0.05}),
-                   steered("fr", 0.3, -0.2, steering={"type": "A", "offset_m": 0.05}), caster("c", -0.3, 0.0)])
+    doc = vehicle(
+        [
+            steered("fl", 0.3, 0.2, steering={"type": "A", "offset_m": 0.05}),
+            steered("fr", 0.3, -0.2, steering={"type": "A", "offset_m": 0.05}),
+            caster("c", -0.3, 0.0),
+        ]
+    )
     spec = parse_spec(doc)
     assert spec.unit("fl").wheel_centre_xy(0.0) == pytest.approx((0.3, 0.25))
     assert spec.unit("fr").wheel_centre_xy(0.0) == pytest.approx((0.3, -0.25))
@@ -180,15 +188,21 @@ def test_two_units_at_one_point():
 
 
 def test_type_b_without_inclination():
-    doc = vehicle([steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2}),
-                   driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)])
+    doc = vehicle(
+        [steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2}), driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)]
+    )
     msgs = problems_of(doc)
     assert any("units[0].steering.inclination_rad" in m and "required" in m for m in msgs), msgs
 
 
 def test_type_b_inclination_of_90_degrees_refused():
-    doc = vehicle([steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2, "inclination_rad": math.pi / 2}),
-                   driving("l", -0.2, 0.25), driving("r", -0.2, -0.25)])
+    doc = vehicle(
+        [
+            steered("f", 0.5, 0.0, steering={"type": "B", "column_length_m": 0.2, "inclination_rad": math.pi / 2}),
+            driving("l", -0.2, 0.25),
+            driving("r", -0.2, -0.25),
+        ]
+    )
     msgs = problems_of(doc)
     assert any("units[0].steering.inclination_rad" in m and "< 1.5708" in m for m in msgs), msgs
 
@@ -202,8 +216,9 @@ def test_unsupported_wheels(kind):
 
 
 def test_indeterminate_layout_needs_shares():
-    doc = vehicle([driving("l", 0.0, 0.25), driving("r", 0.0, -0.25), caster("f", 0.4, 0.0), caster("b", -0.4, 0.0)],
-                  load={"model": "static"})
+    doc = vehicle(
+        [driving("l", 0.0, 0.25), driving("r", 0.0, -0.25), caster("f", 0.4, 0.0), caster("b", -0.4, 0.0)], load={"model": "static"}
+    )
     (msg,) = problems_of(doc)
     assert "load.shares" in msg and "statically indeterminate" in msg and "equal" in msg
 
@@ -231,15 +246,23 @@ def test_mass_must_cover_units():
 
 
 def test_inputs_name_existing_units_of_the_right_kind():
-    doc = diff_drive(inputs={"current_A": {"caster": {"type": "step", "after": 1.0}}, "steer_rad": {"left": {"type": "constant", "value": 0.1}}})
+    doc = diff_drive(
+        inputs={"current_A": {"caster": {"type": "step", "after": 1.0}}, "steer_rad": {"left": {"type": "constant", "value": 0.1}}}
+    )
     msgs = problems_of(doc)
     assert any("inputs.current_A.caster" in m and "no driven unit" in m and "left, right" in m for m in msgs)
     assert any("inputs.steer_rad.left" in m and "no steered unit" in m for m in msgs)
 
 
 def test_bad_signal_tables():
-    doc = diff_drive(inputs={"current_A": {"left": {"type": "table", "time_s": [0, 2, 1], "value": [0, 1, 2]},
-                                           "right": {"type": "ramp", "start_s": 2.0, "end_s": 1.0, "to": 1.0}}})
+    doc = diff_drive(
+        inputs={
+            "current_A": {
+                "left": {"type": "table", "time_s": [0, 2, 1], "value": [0, 1, 2]},
+                "right": {"type": "ramp", "start_s": 2.0, "end_s": 1.0, "to": 1.0},
+            }
+        }
+    )
     msgs = problems_of(doc)
     assert any("inputs.current_A.left" in m and "strictly increasing" in m for m in msgs)
     assert any("inputs.current_A.right" in m and "end_s" in m for m in msgs)

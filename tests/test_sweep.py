@@ -23,7 +23,8 @@ def sweep_file(tmp_path, *, samples=3, chunk=4, extra="", duration=0.3):
     f.write_text(
         f'[sweep]\nmodel = "{MODEL}"\nduration_s = {duration}\nsamples = {samples}\nseed = 5\nchunk = {chunk}\n'
         '[grid]\n"body.mass_kg" = [124.5, 200.0]\n'
-        '[list]\n"units.front.cornering_stiffness_N_per_rad" = [1000.0, 4000.0]\n"units.rear.cornering_stiffness_N_per_rad" = [1500.0, 4500.0]\n'
+        '[list]\n"units.front.cornering_stiffness_N_per_rad" = [1000.0, '
+        '4000.0]\n"units.rear.cornering_stiffness_N_per_rad" = [1500.0, 4500.0]\n'
         '[random]\n"inputs.current_A.front.after" = { dist = "lhs", low = 1.5, high = 4.0 }\n' + extra
     )
     return f
@@ -61,8 +62,11 @@ def test_latin_hypercube_has_one_sample_per_stratum_and_is_seeded(tmp_path):
 
 def test_uniform_and_normal_samples(tmp_path):
     f = tmp_path / "u.toml"
-    f.write_text(f'[sweep]\nmodel = "{MODEL}"\nsamples = 4000\nseed = 1\n[random]\n"units.front.cornering_stiffness_N_per_rad" = {{ dist = "uniform", low = 1000.0, high = 2000.0 }}\n'
-                 '"units.rear.cornering_stiffness_N_per_rad" = { dist = "normal", mean = 3000.0, std = 100.0 }\n')
+    f.write_text(
+        f'[sweep]\nmodel = "{MODEL}"\nsamples = 4000\nseed = 1\n[random]\n"units.front.cornering_stiffness_N_per_rad" '
+        f'= {{ dist = "uniform", low = 1000.0, high = 2000.0 }}\n'
+        '"units.rear.cornering_stiffness_N_per_rad" = { dist = "normal", mean = 3000.0, std = 100.0 }\n'
+    )
     d = load_design(f)
     u, n = d.values["units.front.cornering_stiffness_N_per_rad"], d.values["units.rear.cornering_stiffness_N_per_rad"]
     assert u.min() >= 1000.0 and u.max() <= 2000.0 and abs(u.mean() - 1500.0) < 5 * 1000 / np.sqrt(12 * 4000)
@@ -72,12 +76,15 @@ def test_uniform_and_normal_samples(tmp_path):
 @pytest.mark.parametrize(
     "body, expect",
     [
-        ('[list]\n"units.front.cornering_stiffness_N_per_rad" = [1.0, 2.0]\n"units.rear.radius_m" = [0.1]\n', "has 1 values, 'units.front.cornering_stiffness_N_per_rad' has 2"),
+        (
+            '[list]\n"units.front.cornering_stiffness_N_per_rad" = [1.0, 2.0]\n"units.rear.radius_m" = [0.1]\n',
+            "has 1 values, 'units.front.cornering_stiffness_N_per_rad' has 2",
+        ),
         ('[grid]\n"body.mass_kg" = [124.5]\n[list]\n"body.mass_kg" = [1.0, 2.0]\n', "is also varied in [grid]"),
         ('[grid]\n"options.mujoco.timestepp_s" = [0.001]\n', "did you mean 'timestep_s'"),
         ('[grid]\n"options.engine.dt_s" = [0.001]\n', "an option key is options.<group>.<key>"),
-        ('[sweep.extra]\n', "sweep.extra"),
-        ('', "at least one key"),
+        ("[sweep.extra]\n", "sweep.extra"),
+        ("", "at least one key"),
         ('[random]\n"body.mass_kg" = { dist = "uniform", low = 2.0, high = 1.0 }\n', "random.body.mass_kg.high = 1.0: must be > low = 2.0"),
         ('[random]\n"body.mass_kg" = { dist = "beta", low = 1.0, high = 2.0 }\n', "valid choices: uniform, normal, lhs"),
     ],
@@ -226,7 +233,9 @@ def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path, ray_cluster):
 def test_a_refused_combination_becomes_rows_with_its_reason(tmp_path):
     """Each value is fine on the base vehicle; together the units outweigh the vehicle."""
     f = tmp_path / "c.toml"
-    f.write_text(f'[sweep]\nmodel = "{MODEL}"\nduration_s = 0.2\n[grid]\n"body.mass_kg" = [30.0, 124.5]\n"units.front.mass_kg" = [9.5, 20.0]\n')
+    f.write_text(
+        f'[sweep]\nmodel = "{MODEL}"\nduration_s = 0.2\n[grid]\n"body.mass_kg" = [30.0, 124.5]\n"units.front.mass_kg" = [9.5, 20.0]\n'
+    )
     d = load_design(f)
     rows = rows_of(run_sweep(d, tmp_path / "r.parquet").table)
     bad = [r for r in rows if r["status"] != "ok"]

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from agv_mj.cli import main
-from agv_mj.vehicle.describe import kinematic_class
 from agv_mj.errors import SpecError
-from agv_mj.vehicle.load import load_spec, parse_spec
 from agv_mj.urdf.build import import_urdf, to_toml
+from agv_mj.vehicle.describe import kinematic_class
+from agv_mj.vehicle.load import load_spec, parse_spec
 
 DATA = Path(__file__).parent / "data" / "urdf"
 ROOT = Path(__file__).parent.parent

@@ -83,7 +83,12 @@ def test_car_without_the_frame_fix_would_not_be_a_car():
 def test_swerve_inboard_offsets_keep_their_sign():
     r = import_urdf(OWN / "swerve_inboard.urdf")
     u = by_name(r.doc)
-    for name, (x, y) in {"fl_steer": (0.30, 0.25), "fr_steer": (0.30, -0.25), "rl_steer": (-0.30, 0.25), "rr_steer": (-0.30, -0.25)}.items():
+    for name, (x, y) in {
+        "fl_steer": (0.30, 0.25),
+        "fr_steer": (0.30, -0.25),
+        "rl_steer": (-0.30, 0.25),
+        "rr_steer": (-0.30, -0.25),
+    }.items():
         m = u[name]
         assert m["kind"] == "driving_steering"
         assert m["position_m"] == pytest.approx([x, y], abs=1e-6)  # symmetric masses: cg at the origin
@@ -121,7 +126,15 @@ def test_leading_casters_import_as_turned_trailing_casters():
 
 def test_self_check_fails_naming_the_wheel(tmp_path):
     """A module wheel both ahead of and beside its steering axis cannot be held by one offset."""
-    text = (OWN / "swerve_inboard.urdf").read_text().replace('<origin xyz="0 -0.09 -0.04" rpy="-1.5707963267948966 0 0"/>', '<origin xyz="0.02 -0.09 -0.04" rpy="-1.5707963267948966 0 0"/>', 1)
+    text = (
+        (OWN / "swerve_inboard.urdf")
+        .read_text()
+        .replace(
+            '<origin xyz="0 -0.09 -0.04" rpy="-1.5707963267948966 0 0"/>',
+            '<origin xyz="0.02 -0.09 -0.04" rpy="-1.5707963267948966 0 0"/>',
+            1,
+        )
+    )
     bad = tmp_path / "skewed.urdf"
     bad.write_text(text)
     with pytest.raises(SpecError) as e:
@@ -157,7 +170,11 @@ def test_fixed_joint_wheels_are_named_and_can_be_declared(tmp_path):
 @pytest.mark.parametrize(
     "entry, expect",
     [
-        ("[units.fr_drive]\ncornering_stiffness_N_per_rad = 100.0\n", "units.fr_drive.cornering_stiffness_N_per_rad = 100.0: does not apply to 'fr_drive', a wheel under a steering joint (the unit is made from the steering joint 'fr_steer': set it there)"),
+        (
+            "[units.fr_drive]\ncornering_stiffness_N_per_rad = 100.0\n",
+            "units.fr_drive.cornering_stiffness_N_per_rad = 100.0: does not apply to 'fr_drive', a wheel under a "
+            "steering joint (the unit is made from the steering joint 'fr_steer': set it there)",
+        ),
         ("[units.fl_steer]\nradius_m = 0.05\n", "units.fl_steer.radius_m = 0.05: does not apply to 'fl_steer', a steering joint"),
         ("[units.fl_stear]\npowered = false\n", "units.fl_stear: names no joint of this URDF (did you mean 'fl_steer'?)"),
         ("[units.fl_steer]\nwheel = true\n", "units.fl_steer.wheel = True: does not apply"),
@@ -194,7 +211,18 @@ def test_xacro_refusal_is_one_line_naming_the_package(tmp_path, capsys):
 
 def test_cli_xacro_import_writes_and_prints_the_check(tmp_path, capsys):
     out = tmp_path / "car.toml"
-    rc = main(["import-urdf", str(OWN / "car.urdf.xacro"), "--xacro-arg", "track:=1.4", "--package-path", f"car_parts={OWN / 'car_parts'}", "-o", str(out)])
+    rc = main(
+        [
+            "import-urdf",
+            str(OWN / "car.urdf.xacro"),
+            "--xacro-arg",
+            "track:=1.4",
+            "--package-path",
+            f"car_parts={OWN / 'car_parts'}",
+            "-o",
+            str(out),
+        ]
+    )
     assert rc == 0
     printed = capsys.readouterr().out
     assert "self-check: 4 units" in printed
@@ -210,7 +238,10 @@ def test_imported_swerve_runs_in_both_engines():
     from helpers import analytic_run, mujoco_run
 
     doc = import_urdf(OWN / "swerve_inboard.urdf").doc
-    doc["inputs"] = {"duration_s": 1.0, "current_A": {n: {"type": "step", "after": 1.0} for n in ("fl_steer", "fr_steer", "rl_steer", "rr_steer")}}
+    doc["inputs"] = {
+        "duration_s": 1.0,
+        "current_A": {n: {"type": "step", "after": 1.0} for n in ("fl_steer", "fr_steer", "rl_steer", "rr_steer")},
+    }
     spec = parse_spec(doc)
     a = analytic_run(spec, None, 1.0)
     m = mujoco_run(spec, None, 1.0)
@@ -222,8 +253,18 @@ def test_imported_swerve_runs_in_both_engines():
 @pytest.mark.parametrize(
     "make, expect",
     [
-        (lambda t: t.replace("</robot>", '<joint name="loop" type="fixed"><parent link="fl_wheel"/><child link="base_link"/></joint></robot>'), "form a loop"),
-        (lambda t: t.replace("</robot>", '<joint name="twice" type="fixed"><parent link="base_link"/><child link="fl_wheel"/></joint></robot>'), "the child of a second joint"),
+        (
+            lambda t: t.replace(
+                "</robot>", '<joint name="loop" type="fixed"><parent link="fl_wheel"/><child link="base_link"/></joint></robot>'
+            ),
+            "form a loop",
+        ),
+        (
+            lambda t: t.replace(
+                "</robot>", '<joint name="twice" type="fixed"><parent link="base_link"/><child link="fl_wheel"/></joint></robot>'
+            ),
+            "the child of a second joint",
+        ),
         (lambda t: t.replace("</robot>", '<link name="stray"/></robot>'), "2 links have no parent joint"),
         (lambda t: t.encode("utf-16"), "is not UTF-8 text"),
         (lambda t: t[: len(t) // 2], "is not well-formed XML"),

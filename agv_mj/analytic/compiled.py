@@ -25,10 +25,11 @@ from agv_mj.errors import EngineError
 from agv_mj.formats import signals as S
 from agv_mj.formats.options import AnalyticOptions
 from agv_mj.formats.signals import Schedule
+from agv_mj.formats.vehicle import GRAVITY_MPS2, MAX_UNITS  # MAX_UNITS: AGV_MAX_UNITS in analytic.h
 
 LIBRARY = "libagv_mj_analytic.so"
 ENV_VAR = "AGV_MJ_ANALYTIC"
-from agv_mj.formats.vehicle import GRAVITY_MPS2, MAX_UNITS  # MAX_UNITS: AGV_MAX_UNITS in analytic.h
+
 NOUT = 7  # AGV_NOUT: slip, F_lat, F_long, F_z, omega, steer, current
 OK, NONFINITE, SINGULAR, BAD_MODEL = 0, 1, 2, 3
 _SIGNAL_KIND = {S.Constant: 1, S.Step: 2, S.Ramp: 3, S.Table: 4, S.Sine: 5}
@@ -40,9 +41,15 @@ _I = C.POINTER(C.c_int)
 class _Model(C.Structure):
     _fields_ = [
         *[(f, C.c_int) for f in ("n", "nsw", "k", "nfree", "dynamic", "law")],
-        *[(f, C.c_double) for f in ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "load_mh", "load_sprung", "gravity")],
+        *[
+            (f, C.c_double)
+            for f in ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "load_mh", "load_sprung", "gravity")
+        ],
         *[(f, _I) for f in ("free_idx", "sw_idx", "is_driven", "is_ideal")],
-        *[(f, _D) for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")],
+        *[
+            (f, _D)
+            for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")
+        ],
         *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
     ]
 
@@ -97,7 +104,10 @@ def lib():
     if _lib is None:
         path = library_path()
         if path is None or not path.exists():
-            raise EngineError(f"the compiled analytic engine {LIBRARY} is not built: reinstall agv-mj (pip install -e .) so its build backend compiles it, or use --analytic-engine numpy")
+            raise EngineError(
+                f"the compiled analytic engine {LIBRARY} is not built: reinstall agv-mj (pip install -e .) so its "
+                f"build backend compiles it, or use --analytic-engine numpy"
+            )
         L = C.CDLL(str(path))
         M, Sch, O = C.POINTER(_Model), C.POINTER(_Schedule), C.POINTER(_Options)
         L.agv_rhs.argtypes = [M, _D, _D, _D, _D, _I, _D]
@@ -128,7 +138,9 @@ class CompiledModel:
     def __init__(self, model):
         a = model.arr
         if a.n > MAX_UNITS:
-            raise EngineError(f"the compiled analytic engine takes at most {MAX_UNITS} wheel units; this vehicle has {a.n} (use --analytic-engine numpy)")
+            raise EngineError(
+                f"the compiled analytic engine takes at most {MAX_UNITS} wheel units; this vehicle has {a.n} (use --analytic-engine numpy)"
+            )
         self.model = model
         b = model.spec.body
         keep = {}
@@ -143,14 +155,35 @@ class CompiledModel:
 
         P = model.P_transfer if model.dynamic else np.zeros((a.n, 2))
         self.struct = _Model(
-            n=a.n, nsw=a.nsw, k=a.k, nfree=len(a.free), dynamic=int(model.dynamic), law=0 if model.opt.regularisation == "compact" else 1,
-            v_eps=model.opt.v_eps_mps, omega_eps=model.opt.omega_eps_radps,
-            m_R=a.m_R, Sx=float(a.S_R[0]), Sy=float(a.S_R[1]), ms=a.ms, hs=a.hs, Cphi=a.Cphi, Lp=a.Lp,
-            load_mh=b.mass_kg * b.cg_height_m, load_sprung=b.sprung_mass_kg * GRAVITY_MPS2 * b.sprung_cg_above_roll_axis_m, gravity=GRAVITY_MPS2,
-            free_idx=i("free", a.free), sw_idx=i("sw", a.sw_idx), is_driven=i("drv", a.is_driven), is_ideal=i("ideal", a.is_ideal),
-            **{f: d(f, getattr(a, f)) for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")},
+            n=a.n,
+            nsw=a.nsw,
+            k=a.k,
+            nfree=len(a.free),
+            dynamic=int(model.dynamic),
+            law=0 if model.opt.regularisation == "compact" else 1,
+            v_eps=model.opt.v_eps_mps,
+            omega_eps=model.opt.omega_eps_radps,
+            m_R=a.m_R,
+            Sx=float(a.S_R[0]),
+            Sy=float(a.S_R[1]),
+            ms=a.ms,
+            hs=a.hs,
+            Cphi=a.Cphi,
+            Lp=a.Lp,
+            load_mh=b.mass_kg * b.cg_height_m,
+            load_sprung=b.sprung_mass_kg * GRAVITY_MPS2 * b.sprung_cg_above_roll_axis_m,
+            gravity=GRAVITY_MPS2,
+            free_idx=i("free", a.free),
+            sw_idx=i("sw", a.sw_idx),
+            is_driven=i("drv", a.is_driven),
+            is_ideal=i("ideal", a.is_ideal),
+            **{
+                f: d(f, getattr(a, f))
+                for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")
+            },
             **{f: d(f, getattr(a, f)) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0")},
-            P=d("P", P), M0=d("M0", a.M0),
+            P=d("P", P),
+            M0=d("M0", a.M0),
         )
         self._keep = keep
         self.nstate = model.nstate
@@ -195,8 +228,14 @@ class CompiledSchedule:
         self.jumps = _d(schedule.jumps())
         self.steer_jumps = _d(schedule.jumps(("steer_rad",)))
         self.struct = _Schedule(
-            steer=arrays["steer_rad"], current=arrays["current_A"], voltage=arrays["voltage_V"], use_voltage=_ptr(self.use_voltage, _I),
-            jumps=_ptr(self.jumps), njumps=len(self.jumps), steer_jumps=_ptr(self.steer_jumps), nsteer_jumps=len(self.steer_jumps),
+            steer=arrays["steer_rad"],
+            current=arrays["current_A"],
+            voltage=arrays["voltage_V"],
+            use_voltage=_ptr(self.use_voltage, _I),
+            jumps=_ptr(self.jumps),
+            njumps=len(self.jumps),
+            steer_jumps=_ptr(self.steer_jumps),
+            nsteer_jumps=len(self.steer_jumps),
         )
 
     def ref(self):
@@ -213,7 +252,16 @@ def _check(rc: int, what: str, t: float | None = None) -> None:
     raise EngineError(f"{what}: the compiled engine refused the model (code {rc})")
 
 
-def integrate(cm: CompiledModel, cs: CompiledSchedule, duration_s: float, options: AnalyticOptions, output_dt_s: float, q0=None, progress=None, chunk: int = 100):
+def integrate(
+    cm: CompiledModel,
+    cs: CompiledSchedule,
+    duration_s: float,
+    options: AnalyticOptions,
+    output_dt_s: float,
+    q0=None,
+    progress=None,
+    chunk: int = 100,
+):
     """One vehicle from ``q0`` (default: at rest): ``(t, Q)`` with ``Q`` of shape ``(k, nstate)``."""
     L = lib()
     n_out = int(round(duration_s / output_dt_s))
@@ -221,7 +269,9 @@ def integrate(cm: CompiledModel, cs: CompiledSchedule, duration_s: float, option
     Q = np.empty((n_out + 1, cm.nstate))
     q = _d(cm.model.initial_state() if q0 is None else np.array(q0, dtype=float).reshape(cm.nstate)).copy()
     Q[0] = q
-    opts = _Options(method=0 if options.method == "rk4" else 1, dt=options.dt_s, rtol=options.rtol, atol=options.atol, output_dt=output_dt_s)
+    opts = _Options(
+        method=0 if options.method == "rk4" else 1, dt=options.dt_s, rtol=options.rtol, atol=options.atol, output_dt=output_dt_s
+    )
     clock = np.array([0.0, options.dt_s])
     fail = np.zeros(1)
     j = 0

@@ -93,7 +93,16 @@ def resolved(model, options: AnalyticOptions) -> AnalyticOptions:
     return options
 
 
-def integrate(model, inputs: InputArrays, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, q0=None, progress=None):
+def integrate(
+    model,
+    inputs: InputArrays,
+    duration_s: float,
+    *,
+    options: AnalyticOptions = AnalyticOptions(),
+    output_dt_s: float = 0.01,
+    q0=None,
+    progress=None,
+):
     """Integrate the batch from ``q0`` (default: at rest) for ``duration_s``.
 
     ``options.method``: ``"rk4"`` (fixed step ``dt_s``) or ``"rk45"``

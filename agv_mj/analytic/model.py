@@ -43,8 +43,8 @@ from agv_mj.analytic.compiled import CompiledModel
 from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import GRAVITY_MPS2, VehicleSpec
 from agv_mj.vehicle import loads, wheel_law
-from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 from agv_mj.vehicle.mass import mass_matrix, partials
+from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 
 # Index of the first few state entries.
 IX, IY, ITH, IPHI, IU, IV, IP, IR = range(8)

@@ -7,19 +7,28 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
+from agv_mj.analytic import compiled
+from agv_mj.analytic.integrate import InputArrays, integrate, resolved
+from agv_mj.analytic.model import IP, IPHI, IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import AnalyticOptions, run_problems
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import UNIT_COLUMNS, Trace
-from agv_mj.analytic import compiled
-from agv_mj.analytic.integrate import InputArrays, integrate, resolved
-from agv_mj.analytic.model import IP, IPHI, IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.vehicle.load import run_inputs
 from agv_mj.vehicle.prepared import prepare
 
 
 def _trace(model: Model, t, Q, per: dict, meta) -> Trace:
-    body = {"X_m": Q[:, IX], "Y_m": Q[:, IY], "yaw_rad": Q[:, ITH], "roll_rad": Q[:, IPHI], "u_mps": Q[:, IU], "v_mps": Q[:, IV], "p_radps": Q[:, IP], "r_radps": Q[:, IR]}
+    body = {
+        "X_m": Q[:, IX],
+        "Y_m": Q[:, IY],
+        "yaw_rad": Q[:, ITH],
+        "roll_rad": Q[:, IPHI],
+        "u_mps": Q[:, IU],
+        "v_mps": Q[:, IV],
+        "p_radps": Q[:, IP],
+        "r_radps": Q[:, IR],
+    }
     return Trace.from_arrays(t, body, per, model.names, "analytic", meta)
 
 
@@ -58,7 +67,15 @@ def model_of(vehicle) -> Model:
     return vehicle.memo("analytic.model", lambda: Model(vehicle))
 
 
-def simulate(vehicle, schedule: Schedule | None = None, *, duration_s: float | None = None, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, progress=None) -> Trace:
+def simulate(
+    vehicle,
+    schedule: Schedule | None = None,
+    *,
+    duration_s: float | None = None,
+    options: AnalyticOptions = AnalyticOptions(),
+    output_dt_s: float = 0.01,
+    progress=None,
+) -> Trace:
     """Run a prepared vehicle from rest; returns a :class:`~agv_mj.formats.trace.Trace`.
 
     ``schedule`` defaults to the spec's own ``[inputs]`` (all inputs 0 when it
@@ -78,7 +95,16 @@ def simulate(vehicle, schedule: Schedule | None = None, *, duration_s: float | N
     return trace_from_states(model, inputs, t, Q[:, 0, :], {"dt_s": options.dt_s, "method": options.method, "engine": "numpy"})
 
 
-def simulate_batch(vehicles, schedules, duration_s: float, *, options: AnalyticOptions = AnalyticOptions(), output_dt_s: float = 0.01, progress=None, workers: int | None = None) -> list[Trace]:
+def simulate_batch(
+    vehicles,
+    schedules,
+    duration_s: float,
+    *,
+    options: AnalyticOptions = AnalyticOptions(),
+    output_dt_s: float = 0.01,
+    progress=None,
+    workers: int | None = None,
+) -> list[Trace]:
     """One trace per prepared ``(vehicle, schedule)``.
 
     Compiled: each run is one call into C, on ``workers`` threads (default:

@@ -23,7 +23,6 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-
 from agv_mj.analytic import compiled
 from agv_mj.analytic.integrate import InputArrays, rk4_step
 from agv_mj.analytic.model import Model
@@ -107,9 +106,19 @@ def analytic(files=DEFAULT_FILES, *, batch: int = 1024, steps: int = 200, rounds
         print(f"  batch of {batch}, {workers} threads: {per * 1e6:7.3f} us per vehicle-step")
         print(f"  ratio compiled step / MuJoCo-with-plugin step:  {single / plug:5.2f}  (target <= {TARGET_SINGLE})")
         print(f"  ratio batch per vehicle-step / bare MuJoCo step: {per / bare:5.2f}  (target <= {TARGET_BATCH})")
-        results[spec.name] = {"single_s": single, "batch_per_vehicle_s": per, "mujoco_plugin_s": plug, "mujoco_bare_s": bare, "numpy_s": ref,
-                              "single_ratio": single / plug, "batch_ratio": per / bare}
+        results[spec.name] = {
+            "single_s": single,
+            "batch_per_vehicle_s": per,
+            "mujoco_plugin_s": plug,
+            "mujoco_bare_s": bare,
+            "numpy_s": ref,
+            "single_ratio": single / plug,
+            "batch_ratio": per / bare,
+        }
     first, second = first_runs(files[0])
-    print(f"first use: a fresh process importing agv-mj and running a 5 s CONCIC-3 run: {first:.2f} s; the next one {second:.2f} s (target < 2 s; nothing compiles at run time)")
+    print(
+        f"first use: a fresh process importing agv-mj and running a 5 s CONCIC-3 run: {first:.2f} s; the next one "
+        f"{second:.2f} s (target < 2 s; nothing compiles at run time)"
+    )
     results["first_run_s"], results["second_run_s"] = first, second
     return results

@@ -14,13 +14,15 @@ from agv_mj.bench import CASES, MODELS
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import MujocoOptions
 from agv_mj.formats.signals import Schedule
-from agv_mj.vehicle.prepared import prepare
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import load_spec
+from agv_mj.vehicle.prepared import prepare
 
 
 def bench_inputs(spec) -> Schedule:
-    """The vehicle file's own inputs; for a file without any (the imported robots) 1 A on every driven unit, so nothing measures a vehicle at rest."""
+    """The vehicle file's own inputs; for a file without any (the imported robots) 1 A on every driven unit, so nothing measures a vehicle
+    at rest.
+    """
     if spec.inputs is not None:
         return spec.inputs
     from agv_mj.formats.signals import Signal
@@ -66,7 +68,12 @@ def step_costs(spec, bare_sim: Simulator, plug_sim: Simulator, steps: int, round
     run(bare_sim, False)  # warm-up
     # A step is a few microseconds on a shared machine: interleave the
     # variants in rounds and take each one's median.
-    fns = {"bare": lambda: run(bare_sim, False), "plugin": lambda: run(plug_sim, True), "python": lambda: run(bare_sim, True), **(extra or {})}
+    fns = {
+        "bare": lambda: run(bare_sim, False),
+        "plugin": lambda: run(plug_sim, True),
+        "python": lambda: run(bare_sim, True),
+        **(extra or {}),
+    }
     times = {k: [] for k in fns}
     for _ in range(rounds):
         for k, f in fns.items():
@@ -116,7 +123,10 @@ def mujoco_models(*, steps: int = 10000) -> dict:
     models = sorted(MODELS.glob("*.toml"))
     out = {}
     print(f"MuJoCo {mujoco.__version__}, {steps} steps per free-running measurement, one run (medians of interleaved rounds)")
-    print(f"  {'model':22s} {'base':6s} {'dt':>8s} | free-running: {'bare':>6s} {'python':>7s} {'plugin':>7s} | same states: {'bare':>6s} {'plugin':>7s} {'ratio':>6s} (target <= 1.10)")
+    print(
+        f"  {'model':22s} {'base':6s} {'dt':>8s} | free-running: {'bare':>6s} {'python':>7s} {'plugin':>7s} | same "
+        f"states: {'bare':>6s} {'plugin':>7s} {'ratio':>6s} (target <= 1.10)"
+    )
     for path, base in [(p, b) for b in ("planar", "free") for p in models]:
         spec = load_spec(path)
         bare_sim, plug_sim, dt = simulators(spec, base)
@@ -125,7 +135,8 @@ def mujoco_models(*, steps: int = 10000) -> dict:
         out[(spec.name, base)] = {**c, "same_bare": s["bare"], "same_plugin": s["plugin"], "ratio": s["plugin"] / s["bare"]}
         us = lambda x: f"{x * 1e6:6.2f}"  # noqa: E731
         print(
-            f"  {spec.name:22s} {base:6s} {dt:8.2g} |               {us(c['bare'])} {c['python'] * 1e6:7.1f} {us(c['plugin'])} |              {us(s['bare'])} {us(s['plugin'])} {s['plugin'] / s['bare']:6.3f}"
+            f"  {spec.name:22s} {base:6s} {dt:8.2g} |               {us(c['bare'])} {c['python'] * 1e6:7.1f} "
+            f"{us(c['plugin'])} |              {us(s['bare'])} {us(s['plugin'])} {s['plugin'] / s['bare']:6.3f}"
         )
     worst = max(v["ratio"] for v in out.values())
     print(f"  largest plugin / bare from the same states: {worst:.3f} (target <= 1.10)")
@@ -161,7 +172,10 @@ def runner_costs(*, long_s: float = 10.0, short_s: float = 0.5, rounds: int = 3)
         step = float(np.median(plug))
         start = T_short - per * round(short_s / dt)
         out[spec.name] = {"per_step_s": per, "plugin_step_s": step, "startup_s": start, "ratio": per / step}
-        print(f"  {spec.name:22s} dt {dt:8.2g}: {per * 1e6:6.2f} us per step in the runner, plugin step {step * 1e6:6.2f} us, ratio {per / step:5.2f} (target <= 1.3); start-up {start * 1e3:5.0f} ms")
+        print(
+            f"  {spec.name:22s} dt {dt:8.2g}: {per * 1e6:6.2f} us per step in the runner, plugin step "
+            f"{step * 1e6:6.2f} us, ratio {per / step:5.2f} (target <= 1.3); start-up {start * 1e3:5.0f} ms"
+        )
     return out
 
 
@@ -188,7 +202,10 @@ def rollout_threads(*, file: str | None = None, nbatch: int = 64, nstep: int = 2
             times[nthread].append(time.perf_counter() - t0)
     times = {k: min(v) for k, v in times.items()}
     ratio = times[1] / times[2]
-    print(f"rollout {spec.name}, plugin law, {nbatch} x {nstep} steps: 1 thread {times[1]:.2f} s, 2 threads {times[2]:.2f} s, throughput ratio {ratio:.2f} (target >= 1.8)")
+    print(
+        f"rollout {spec.name}, plugin law, {nbatch} x {nstep} steps: 1 thread {times[1]:.2f} s, 2 threads "
+        f"{times[2]:.2f} s, throughput ratio {ratio:.2f} (target >= 1.8)"
+    )
     return ratio
 
 
@@ -205,5 +222,8 @@ def comparer() -> dict:
             t0 = time.perf_counter()
             simulate(c.vehicle, c.schedule, duration_s=c.duration_s, options=replace(c.mujoco, force_law=fl))
             tot[fl] += time.perf_counter() - t0
-    print(f"comparer, MuJoCo half of {len(cases)} thesis cases: python callback {tot['python']:.2f} s, plugin {tot['plugin']:.2f} s ({tot['python'] / tot['plugin']:.1f}x)")
+    print(
+        f"comparer, MuJoCo half of {len(cases)} thesis cases: python callback {tot['python']:.2f} s, plugin "
+        f"{tot['plugin']:.2f} s ({tot['python'] / tot['plugin']:.1f}x)"
+    )
     return tot

@@ -10,12 +10,13 @@ task as a share of the task's time.
 
 from __future__ import annotations
 
-from agv_mj.formats.options import ENGINE_NAMES
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from agv_mj.formats.options import ENGINE_NAMES
 
 SWEEP = """[sweep]
 model = "{model}"
@@ -49,16 +50,35 @@ def sweep_bench(tasks: int = 8, chunk: int = 32, duration_s: float = 2.0) -> dic
             for inflight in (1, 2):
                 walls, computes = [], []
                 t0 = time.perf_counter()
-                backends.run_ray(str(f), design.sha256, all_tasks, ENGINE_NAMES, 2, lambda t, rows, c, w: (computes.append(c), walls.append(w)), max_in_flight=inflight)
+                backends.run_ray(
+                    str(f),
+                    design.sha256,
+                    all_tasks,
+                    ENGINE_NAMES,
+                    2,
+                    lambda t, rows, c, w: (computes.append(c), walls.append(w)),
+                    max_in_flight=inflight,
+                )
                 runs[inflight] = (time.perf_counter() - t0, np.array(walls), np.array(computes))
         finally:
             ray.shutdown()
     t1, w1, c1 = runs[1]
     t2, _, _ = runs[2]
     overhead = (w1 - c1) / c1
-    out = {"tasks": len(all_tasks), "variants_per_task": chunk, "task_s": float(np.median(c1)), "one_worker_s": t1, "two_workers_s": t2,
-           "throughput_ratio": t1 / t2, "overhead_median": float(np.median(overhead)), "overhead_max": float(np.max(overhead))}
+    out = {
+        "tasks": len(all_tasks),
+        "variants_per_task": chunk,
+        "task_s": float(np.median(c1)),
+        "one_worker_s": t1,
+        "two_workers_s": t2,
+        "throughput_ratio": t1 / t2,
+        "overhead_median": float(np.median(overhead)),
+        "overhead_max": float(np.max(overhead)),
+    }
     print(f"sweep on Ray: {out['tasks']} tasks of {chunk} variants x 2 engines, a task takes {out['task_s']:.2f} s")
     print(f"  1 worker {t1:.2f} s, 2 workers {t2:.2f} s: throughput x {out['throughput_ratio']:.2f} (target >= 1.8)")
-    print(f"  Ray's overhead per task: median {100 * out['overhead_median']:.2f} %, max {100 * out['overhead_max']:.2f} % of the task's time (target < 5 %)")
+    print(
+        f"  Ray's overhead per task: median {100 * out['overhead_median']:.2f} %, max {100 * out['overhead_max']:.2f} "
+        f"% of the task's time (target < 5 %)"
+    )
     return out

@@ -18,7 +18,21 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_INTERNAL = 3
 
-COMMANDS = ("models", "describe", "simulate", "mjcf", "compare", "track", "init_case", "view", "figures", "sweep", "sweep_plot", "import_urdf", "bench")
+COMMANDS = (
+    "models",
+    "describe",
+    "simulate",
+    "mjcf",
+    "compare",
+    "track",
+    "init_case",
+    "view",
+    "figures",
+    "sweep",
+    "sweep_plot",
+    "import_urdf",
+    "bench",
+)
 
 
 class Parser(argparse.ArgumentParser):
@@ -71,7 +85,11 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as e:  # a bug: one line for the user, the traceback on request
         if os.environ.get("AGV_MJ_DEBUG"):
             raise
-        print(f"error: internal error, a bug in agv-mj ({type(e).__name__}: {e}); please report it with the command (AGV_MJ_DEBUG=1 shows the traceback)", file=sys.stderr)
+        print(
+            f"error: internal error, a bug in agv-mj ({type(e).__name__}: {e}); please report it with the command "
+            f"(AGV_MJ_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
         return EXIT_INTERNAL
     finally:
         if previous is not None:

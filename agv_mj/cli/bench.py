@@ -5,8 +5,12 @@ from __future__ import annotations
 
 def register(sub) -> None:
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
-    b.add_argument("what", choices=["analytic", "mujoco", "sweep"], help="what to measure: an engine, or sweeps on Ray (needs the ray extra)")
-    b.add_argument("--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)")
+    b.add_argument(
+        "what", choices=["analytic", "mujoco", "sweep"], help="what to measure: an engine, or sweeps on Ray (needs the ray extra)"
+    )
+    b.add_argument(
+        "--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)"
+    )
     b.add_argument("--batch", type=int, default=1024, help="batch size of the analytic benchmark (default: 1024)")
     b.add_argument("--steps", type=int, default=200, help="steps per measurement (default: 200; MuJoCo: 50 times as many)")
     b.add_argument("--tasks", type=int, default=8, help="(sweep) tasks per measurement (default: 8)")
@@ -18,7 +22,11 @@ def register(sub) -> None:
 def run(args) -> int:
     from agv_mj.errors import Problem, SpecError
 
-    bad = [Problem("command line", flag, v, "must be >= 1") for flag, v in (("--batch", args.batch), ("--steps", args.steps), ("--tasks", args.tasks), ("--chunk", args.chunk)) if v < 1]
+    bad = [
+        Problem("command line", flag, v, "must be >= 1")
+        for flag, v in (("--batch", args.batch), ("--steps", args.steps), ("--tasks", args.tasks), ("--chunk", args.chunk))
+        if v < 1
+    ]
     if bad:
         raise SpecError(bad)
     BENCHES[args.what](args)

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-EXIT_TOLERANCE = 1
-
-
 from agv_mj.cli.options import shipped
+
+EXIT_TOLERANCE = 1
 
 
 def register(sub) -> None:
@@ -17,7 +16,9 @@ def register(sub) -> None:
     c.add_argument("--spawn", action="store_true", help="open a Rerun viewer and stream to it")
     c.add_argument("--connect", nargs="?", const="", metavar="URL", help="stream to a running Rerun viewer (default URL if none)")
     c.add_argument("--plot", metavar="OUT.png", help="write a static figure of the key signals")
-    c.add_argument("--converge", action="store_true", help="also print the errors at MuJoCo's steps dt, dt/2, dt/4 (the runs of the error budget)")
+    c.add_argument(
+        "--converge", action="store_true", help="also print the errors at MuJoCo's steps dt, dt/2, dt/4 (the runs of the error budget)"
+    )
     c.add_argument("--json", metavar="OUT.json", help="write every signal's budget and verdict, the claims and the timings as JSON")
     c.set_defaults(func=run)
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-
 from agv_mj.cli.options import shipped
 
 

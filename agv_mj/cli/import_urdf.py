@@ -9,7 +9,9 @@ def register(sub) -> None:
     i.add_argument("-o", "--output", required=True, help="vehicle TOML to write")
     i.add_argument("--overlay", help="TOML with what URDF lacks: [defaults], [units.<joint>], [vehicle], [load], [inputs]")
     i.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE", help="a xacro argument (repeatable)")
-    i.add_argument("--package-path", action="append", default=[], metavar="PKG=FOLDER", help="the folder that $(find PKG) names (repeatable)")
+    i.add_argument(
+        "--package-path", action="append", default=[], metavar="PKG=FOLDER", help="the folder that $(find PKG) names (repeatable)"
+    )
     i.set_defaults(func=run)
 
 
@@ -47,8 +49,12 @@ def run(args) -> int:
     # The result must itself be a valid vehicle file before anything is written.
     parse_spec(imp.doc, file=f"{args.output} (imported from {args.urdf})")
     header = (
-        f"Imported from {args.urdf} by agv-mj import-urdf" + (f" with overlay {args.overlay}" if args.overlay else "") + ".\n"
-        + imp.check + "\nAssumptions:\n" + "\n".join(f"- {a}" for a in imp.assumptions)
+        f"Imported from {args.urdf} by agv-mj import-urdf"
+        + (f" with overlay {args.overlay}" if args.overlay else "")
+        + ".\n"
+        + imp.check
+        + "\nAssumptions:\n"
+        + "\n".join(f"- {a}" for a in imp.assumptions)
     )
     write_text(args.output, to_toml(imp.doc, header))
     print("assumptions:")

@@ -20,16 +20,29 @@ def case_document(spec, vehicle_path, case_path, duration_s=None) -> dict:
     rel = os.path.relpath(os.path.abspath(vehicle_path), os.path.dirname(os.path.abspath(case_path)))
     if rel.startswith(os.pardir + os.sep + os.pardir):
         rel = os.path.abspath(vehicle_path)  # far away: an absolute path reads better
-    doc: dict = {"case": {"name": f"{spec.name}-start", "description": f"{spec.name}: both engines on its inputs (written by agv-mj init-case)", "model": rel}}
+    doc: dict = {
+        "case": {
+            "name": f"{spec.name}-start",
+            "description": f"{spec.name}: both engines on its inputs (written by agv-mj init-case)",
+            "model": rel,
+        }
+    }
     if spec.inputs is None:
-        doc["inputs"] = {"duration_s": duration_s or 3.0, "current_A": {u.name: {"type": "step", "after": 1.0} for u in spec.units if u.driven}}
+        doc["inputs"] = {
+            "duration_s": duration_s or 3.0,
+            "current_A": {u.name: {"type": "step", "after": 1.0} for u in spec.units if u.driven},
+        }
     elif duration_s:
         doc["case"]["duration_s"] = duration_s
     if spec.dof == 2:
         doc["case"]["dof"] = 3  # MuJoCo's planar base cannot hold v at 0: compare at 3 DOF
     names = ["u_mps", "v_mps", "r_radps", "yaw_rad"]
     for u in spec.units:
-        names += [f"{u.name}.slip_rad", f"{u.name}.F_lat_N"] + ([f"{u.name}.omega_radps"] if u.driven else []) + ([f"{u.name}.steer_rad"] if u.kind != "driving" else [])
+        names += (
+            [f"{u.name}.slip_rad", f"{u.name}.F_lat_N"]
+            + ([f"{u.name}.omega_radps"] if u.driven else [])
+            + ([f"{u.name}.steer_rad"] if u.kind != "driving" else [])
+        )
     doc["signals"] = [{"name": n} for n in names]
     return doc
 
@@ -43,10 +56,11 @@ def case_text(doc: dict, header: str) -> str:
 
 
 def run(args) -> int:
+    from pathlib import Path
+
     from agv_mj.errors import Problem
     from agv_mj.formats.files import check_output, require_outputs, write_text
     from agv_mj.vehicle.load import load_spec
-    from pathlib import Path
 
     problems = check_output(args.output, flag="--output", suffixes=(".toml",), inputs=[args.file])
     if not problems and Path(args.output).exists():

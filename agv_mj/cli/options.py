@@ -11,10 +11,10 @@ from __future__ import annotations
 import argparse
 from typing import get_args
 
-from agv_mj.formats.declare import default_of, file_fields, inner_type, kind_of, to_doc
-from agv_mj.formats.validate import Context, validate
-from agv_mj.formats.reference import fmt_default
 from agv_mj.errors import SpecError
+from agv_mj.formats.declare import default_of, file_fields, inner_type, kind_of, to_doc
+from agv_mj.formats.reference import fmt_default
+from agv_mj.formats.validate import Context, validate
 
 CLI_FILE = "command line"
 

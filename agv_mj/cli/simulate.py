@@ -47,8 +47,14 @@ def run(args) -> int:
     schedule = load_inputs(args.inputs, vehicle.spec) if args.inputs else None
     bar = ProgressBar(f"{vehicle.spec.name} ({args.engine})")
     trace = simulate(
-        vehicle, schedule, engine=args.engine, analytic=opts[AnalyticOptions], mujoco=opts[MujocoOptions],
-        duration_s=run_opts.duration_s, output_dt_s=run_opts.output_dt_s, progress=bar,
+        vehicle,
+        schedule,
+        engine=args.engine,
+        analytic=opts[AnalyticOptions],
+        mujoco=opts[MujocoOptions],
+        duration_s=run_opts.duration_s,
+        output_dt_s=run_opts.output_dt_s,
+        progress=bar,
     )
     trace.write(args.output)
     engine = engines.get(args.engine)

@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
-from agv_mj.formats.options import ENGINE_NAMES
 import argparse
 
 from agv_mj.cli.options import shipped
+from agv_mj.formats.options import ENGINE_NAMES
 
 
 def register(sub) -> None:
-    w = sub.add_parser("sweep", help="run a sweep's variants on both engines in tasks (local threads or Ray); rows to Parquet as tasks finish")
+    w = sub.add_parser(
+        "sweep", help="run a sweep's variants on both engines in tasks (local threads or Ray); rows to Parquet as tasks finish"
+    )
     w.add_argument("sweep", type=shipped("sweeps"), help="sweep TOML, or the name of a shipped sweep (agv-mj models)")
     w.add_argument("-o", "--output", required=True, help="results table (.parquet, or .csv)")
     w.add_argument("--engine", default="both", choices=["both", *ENGINE_NAMES], help="which engines (default: both)")
-    w.add_argument("--backend", default="local", choices=["local", "ray"], help="local threads (default) or Ray (pip install 'agv-mj[ray]')")
+    w.add_argument(
+        "--backend", default="local", choices=["local", "ray"], help="local threads (default) or Ray (pip install 'agv-mj[ray]')"
+    )
     w.add_argument("--address", help="Ray cluster to join (default: start a local one on the loopback interface)")
     w.add_argument("--workers", type=int, default=2, help="concurrent tasks: local threads, or a local Ray's CPUs (default: 2)")
     w.add_argument("--chunk", type=int, help="variants per task (default: the sweep file's, 32)")
@@ -46,10 +50,22 @@ def run(args) -> int:
     if args.chunk is not None:
         design = replace(design, file=replace(design.file, sweep=replace(design.file.sweep, chunk=args.chunk)))
     engines = ENGINE_NAMES if args.engine == "both" else (args.engine,)
-    print(f"{design.n} variants x {len(engines)} engine(s), {design.duration_s:g} s each, {len(design.tasks())} tasks of {design.chunk} on {args.backend}")
+    print(
+        f"{design.n} variants x {len(engines)} engine(s), {design.duration_s:g} s each, {len(design.tasks())} tasks "
+        f"of {design.chunk} on {args.backend}"
+    )
     parquet = args.output.endswith(".parquet")
     target = args.output if parquet else args.output + ".parquet"
-    res = run_sweep(design, target, backend=args.backend, workers=workers, address=args.address, resume=args.resume, engines=engines, progress=ProgressBar("sweep", total=design.n, unit="variants"))
+    res = run_sweep(
+        design,
+        target,
+        backend=args.backend,
+        workers=workers,
+        address=args.address,
+        resume=args.resume,
+        engines=engines,
+        progress=ProgressBar("sweep", total=design.n, unit="variants"),
+    )
     if not parquet:
         from pathlib import Path
 
@@ -61,7 +77,10 @@ def run(args) -> int:
     ok = [s == "ok" for s in table.column("status").to_pylist()]
     dis = sum(bool(x) for x in table.column("disagrees").to_pylist()) // max(1, len(engines))
     skipped = f", {res.tasks_skipped} tasks already done" if res.tasks_skipped else ""
-    print(f"wrote {args.output}: {table.num_rows} rows ({sum(ok)} ok){skipped}; {dis} variants where the engines disagree beyond {design.file.sweep.tolerance_m:g} m; {res.elapsed_s:.1f} s")
+    print(
+        f"wrote {args.output}: {table.num_rows} rows ({sum(ok)} ok){skipped}; {dis} variants where the engines "
+        f"disagree beyond {design.file.sweep.tolerance_m:g} m; {res.elapsed_s:.1f} s"
+    )
     return 0
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from agv_mj.formats.options import ENGINE_NAMES
 
+
 def register(sub) -> None:
     p = sub.add_parser("sweep-plot", help="figure of a sweep's results: a metric over two parameters, and the engines' disagreement")
     p.add_argument("results", help="results table written by agv-mj sweep (.parquet)")
@@ -45,7 +46,16 @@ def run(args) -> int:
     y = args.y or (params[1] if len(params) > 1 else None)
     for flag, v, allowed in (("--x", x, params), ("--y", y, params), ("--metric", args.metric, [m for m in METRICS if m in cols])):
         if v is None or v not in allowed:
-            problems.append(Problem("command line", flag, v, "is not a column of the table" if v else "needs a second varied parameter", choices=tuple(allowed), hint=did_you_mean(v, allowed) if v else None))
+            problems.append(
+                Problem(
+                    "command line",
+                    flag,
+                    v,
+                    "is not a column of the table" if v else "needs a second varied parameter",
+                    choices=tuple(allowed),
+                    hint=did_you_mean(v, allowed) if v else None,
+                )
+            )
     if problems:
         raise SpecError(problems)
     rows = table.to_pylist()
@@ -61,7 +71,11 @@ def _cells(rows, x, y, value, reduce):
     for r in rows:
         cells.setdefault((r[x], r[y]), []).append(value(r))
     keys = sorted(cells)
-    return np.array([k[0] for k in keys], dtype=float), np.array([k[1] for k in keys], dtype=float), np.array([reduce(cells[k]) for k in keys], dtype=float)
+    return (
+        np.array([k[0] for k in keys], dtype=float),
+        np.array([k[1] for k in keys], dtype=float),
+        np.array([reduce(cells[k]) for k in keys], dtype=float),
+    )
 
 
 def _figure(rows, x, y, metric, engine, tmp, name) -> None:

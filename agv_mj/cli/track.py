@@ -46,7 +46,9 @@ def run(args) -> int:
     engines = NAMES if args.engine == "both" else (args.engine,)
     lam = closed_loop_eigenvalues(model_of(vehicle), ref.plan.cruise_mps)
     print(f"{spec.name} on {path.path.name} at {ref.plan.cruise_mps:g} m/s ({path.length_m:.3g} m, {ref.duration_s:.4g} s)")
-    print("closed-loop eigenvalues at cruise (analytic model, 1/s): " + ", ".join(_c(x) for x in lam[:6]) + (" ..." if len(lam) > 6 else ""))
+    print(
+        "closed-loop eigenvalues at cruise (analytic model, 1/s): " + ", ".join(_c(x) for x in lam[:6]) + (" ..." if len(lam) > 6 else "")
+    )
     runs = {}
     for e in engines:
         runs[e] = r = track(vehicle, ref, e)
@@ -56,12 +58,20 @@ def run(args) -> int:
             f"heading RMS {m['heading_rms_rad'] * 1e3:.3f} mrad; peak current {m['peak_current_A']:.3g} A"
             + ("" if r.time_s[-1] >= ref.duration_s else f"; DIVERGED at t = {r.time_s[-1]:.3g} s")
         )
-    out = {"vehicle": spec.name, "path": path.path.name, "cruise_mps": ref.plan.cruise_mps, "engines": {e: r.metrics() for e, r in runs.items()},
-           "closed_loop_eigenvalues_per_s": [[float(x.real), float(x.imag)] for x in lam]}
+    out = {
+        "vehicle": spec.name,
+        "path": path.path.name,
+        "cruise_mps": ref.plan.cruise_mps,
+        "engines": {e: r.metrics() for e, r in runs.items()},
+        "closed_loop_eigenvalues_per_s": [[float(x.real), float(x.imag)] for x in lam],
+    }
     if len(runs) == 2:
         d = compare_runs(runs)
         out["difference"] = d
-        print(f"  engines differ: cross-track RMS by {d['cross_track_rms_difference_m'] * 1e3:.3f} mm; tracked points at most {d['point_distance_max_m'] * 1e3:.3f} mm apart")
+        print(
+            f"  engines differ: cross-track RMS by {d['cross_track_rms_difference_m'] * 1e3:.3f} mm; tracked points "
+            f"at most {d['point_distance_max_m'] * 1e3:.3f} mm apart"
+        )
     if args.json:
         atomic_write(args.json, lambda tmp: tmp.write_text(json.dumps(out, indent=2) + "\n"))
         print(f"wrote {args.json}")

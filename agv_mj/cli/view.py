@@ -6,9 +6,17 @@ from agv_mj.cli.options import shipped
 
 
 def register(sub) -> None:
-    v = sub.add_parser("view", help="draw a vehicle in Rerun: units labelled, axes, steering columns, mass centre, where the axle lines meet")
+    v = sub.add_parser(
+        "view", help="draw a vehicle in Rerun: units labelled, axes, steering columns, mass centre, where the axle lines meet"
+    )
     v.add_argument("file", type=shipped("models"), help="vehicle TOML file, or the name of a shipped vehicle")
-    v.add_argument("--steer", action="append", default=[], metavar="UNIT=RAD", help="a steered unit's angle [rad] (ISO 8855), or a caster's; repeatable (default: 0, casters at their initial angle)")
+    v.add_argument(
+        "--steer",
+        action="append",
+        default=[],
+        metavar="UNIT=RAD",
+        help="a steered unit's angle [rad] (ISO 8855), or a caster's; repeatable (default: 0, casters at their initial angle)",
+    )
     v.add_argument("--save", metavar="OUT.rrd", help="write the recording (no viewer needed)")
     v.add_argument("--spawn", action="store_true", help="open a Rerun viewer and stream to it")
     v.set_defaults(func=run)
@@ -34,7 +42,15 @@ def run(args) -> int:
             bad.append(Problem("command line", "--steer", item, "must be UNIT=ANGLE with the angle in rad"))
             continue
         if name not in names or not (names[name].steered or names[name].kind == "caster"):
-            bad.append(Problem("command line", "--steer", item, "names no steered unit or caster", choices=tuple(n for n, u in names.items() if u.steered or u.kind == "caster")))
+            bad.append(
+                Problem(
+                    "command line",
+                    "--steer",
+                    item,
+                    "names no steered unit or caster",
+                    choices=tuple(n for n, u in names.items() if u.steered or u.kind == "caster"),
+                )
+            )
             continue
         steer[name] = angle
     if bad:

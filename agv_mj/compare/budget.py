@@ -125,7 +125,25 @@ def pose_budget(final_pose, a, ms) -> tuple[Budget, Budget]:
     p = float(np.clip(np.log2(d12 / d24), 0.5, 3.0)) if d24 > 0 and d12 > 0 else 1.0
     star = pm[2] + (pm[2] - pm[1]) / (2.0**p - 1.0)
     fl = 0.5 * d24 / (2.0**p - 1.0) + 1e-9 * max(float(np.hypot(*pa)), 1e-300)
-    pos = Budget("final position", float(np.hypot(*(pa - pm[0]))), float(a["time_s"][-1]), float("nan"), float(np.hypot(*(pm[0] - star))), float(np.hypot(*(pa - star))),
-                 float(np.log2(d12 / d24)) if d24 > 0 and d12 > 0 else float("nan"), final_pose.position_difference_m, fl, d24 <= d12 or d12 <= fl, final_pose.note)
-    yaw = budget("final yaw", np.array([a["yaw_rad"][-1]]), [np.array([m["yaw_rad"][-1]]) for m in ms], final_pose.yaw_difference_rad, final_pose.note, a["time_s"][-1:])
+    pos = Budget(
+        "final position",
+        float(np.hypot(*(pa - pm[0]))),
+        float(a["time_s"][-1]),
+        float("nan"),
+        float(np.hypot(*(pm[0] - star))),
+        float(np.hypot(*(pa - star))),
+        float(np.log2(d12 / d24)) if d24 > 0 and d12 > 0 else float("nan"),
+        final_pose.position_difference_m,
+        fl,
+        d24 <= d12 or d12 <= fl,
+        final_pose.note,
+    )
+    yaw = budget(
+        "final yaw",
+        np.array([a["yaw_rad"][-1]]),
+        [np.array([m["yaw_rad"][-1]]) for m in ms],
+        final_pose.yaw_difference_rad,
+        final_pose.note,
+        a["time_s"][-1:],
+    )
     return pos, yaw

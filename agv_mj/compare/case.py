@@ -8,10 +8,10 @@ from pathlib import Path
 
 from agv_mj.errors import Problem, SpecError
 from agv_mj.formats.case import CaseFile
-from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.formats.files import read_toml
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import BODY_COLUMNS, UNIT_COLUMNS
+from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.vehicle.load import check_inputs_for, load_spec_with, schedule_in_iso
 from agv_mj.vehicle.prepared import PreparedVehicle
@@ -77,13 +77,29 @@ def load_case(path: str | Path) -> Case:
         for sname in c.signals:
             variant, _, column = sname.rpartition(":")
             if variant and variant not in cf.variants:
-                problems.append(Problem(file, f"checks[{i}].signals", sname, "names no variant", choices=tuple(cf.variants) or ("(none)",), hint=did_you_mean(variant, cf.variants)))
+                problems.append(
+                    Problem(
+                        file,
+                        f"checks[{i}].signals",
+                        sname,
+                        "names no variant",
+                        choices=tuple(cf.variants) or ("(none)",),
+                        hint=did_you_mean(variant, cf.variants),
+                    )
+                )
             elif column not in columns:
                 problems.append(Problem(file, f"checks[{i}].signals", sname, "is not a trace column", hint=did_you_mean(column, columns)))
     duration = cf.case.duration_s or (schedule.duration_s if schedule is not None else None)
     for i, c in enumerate(cf.checks):
         if duration is not None and c.t_start_s >= duration:
-            problems.append(Problem(file, f"checks[{i}].t_start_s", c.t_start_s, f"must be below the run's duration_s = {duration:g}: the window would be empty"))
+            problems.append(
+                Problem(
+                    file,
+                    f"checks[{i}].t_start_s",
+                    c.t_start_s,
+                    f"must be below the run's duration_s = {duration:g}: the window would be empty",
+                )
+            )
         if duration is not None and c.t_end_s is not None and c.t_end_s > duration + 1e-9:
             problems.append(Problem(file, f"checks[{i}].t_end_s", c.t_end_s, f"must be at most the run's duration_s = {duration:g}"))
     if problems:

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 
-
 @dataclass(frozen=True)
 class CheckResult:
     claim: str
@@ -37,7 +36,10 @@ def _series(c, traces: dict, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_check(c, traces, engine: str) -> CheckResult:
-    """Apply one qualitative check (an ``agv_mj.formats.case.Check``); ``traces`` maps variant name ('' for the case's own run) to a trace."""
+    """Apply one qualitative check (an ``agv_mj.formats.case.Check``).
+
+    ``traces`` maps variant name ('' for the case's own run) to a trace.
+    """
     if not isinstance(traces, dict):
         traces = {"": traces}
     series = [_series(c, traces, s) for s in c.signals]
@@ -62,16 +64,25 @@ def run_check(c, traces, engine: str) -> CheckResult:
         rising = all(all(b > a for a, b in zip(q, q[1:])) for q in quarters)
         value = min(float(y[-1] / max(y[0], 1e-300)) for y in ys)
         need = max(tol, 1.0)
-        passed, detail = rising and value >= need, f"end / start = {value:.3g} (needs >= {need:g}), quarters {'rise' if rising else 'do not all rise'}"
+        passed, detail = (
+            rising and value >= need,
+            f"end / start = {value:.3g} (needs >= {need:g}), quarters {'rise' if rising else 'do not all rise'}",
+        )
     elif kind == "larger":
         # The first signal's peak at least (1 + tol) times every other's.
         others = max(float(y.max()) for y in ys[1:])
         value = float(ys[0].max()) / max(others, 1e-300)
-        passed, detail = value >= 1.0 + tol and ys[0].max() > others, f"peak |{c.signals[0]}| / largest other peak = {value:.3g} (needs >= {1 + tol:g})"
+        passed, detail = (
+            value >= 1.0 + tol and ys[0].max() > others,
+            f"peak |{c.signals[0]}| / largest other peak = {value:.3g} (needs >= {1 + tol:g})",
+        )
     elif kind == "ordered":
         peaks = [float(y.max()) for y in ys]
         value = min(b / max(a, 1e-300) for a, b in zip(peaks, peaks[1:]))
-        passed, detail = all(b > a for a, b in zip(peaks, peaks[1:])), "peaks " + " < ".join(f"{p:.4g}" for p in peaks) + ("" if value > 1 else " (not increasing)")
+        passed, detail = (
+            all(b > a for a, b in zip(peaks, peaks[1:])),
+            "peaks " + " < ".join(f"{p:.4g}" for p in peaks) + ("" if value > 1 else " (not increasing)"),
+        )
     else:  # oscillates: the checked quantity's extrema (sign changes of its rate)
         t, y = series[0]
         turns = int(np.sum(np.diff(np.sign(np.diff(y))) != 0))

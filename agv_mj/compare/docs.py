@@ -65,7 +65,19 @@ def results() -> str:
                 "pass" if r.ok else "**FAIL**",
             )
         )
-    header = ("case", "MuJoCo base/load", "dt [s]", "u max err", "r max err", "final pos err [m]", "order (u)", "closest to its limit: remains of allowed", "documented signals", "claims", "verdict")
+    header = (
+        "case",
+        "MuJoCo base/load",
+        "dt [s]",
+        "u max err",
+        "r max err",
+        "final pos err [m]",
+        "order (u)",
+        "closest to its limit: remains of allowed",
+        "documented signals",
+        "claims",
+        "verdict",
+    )
     return markdown_table(header, rows) + "\n"
 
 
@@ -79,6 +91,10 @@ def claims() -> str:
                 continue
             seen.add(c.claim)
             mine = [k for k in r.checks if k.claim == c.claim]
-            verdict = "holds" if all(k.passed for k in mine) else ("does not hold" if not any(k.passed for k in mine) else "holds on " + ", ".join(k.engine for k in mine if k.passed))
+            verdict = (
+                "holds"
+                if all(k.passed for k in mine)
+                else ("does not hold" if not any(k.passed for k in mine) else "holds on " + ", ".join(k.engine for k in mine if k.passed))
+            )
             rows.append((f"`{stem}`", c.claim, verdict + ("" if c.expected else f": {c.reason}")))
     return markdown_table(("case", "claim", "in agv-mj (both engines)"), rows) + "\n"

@@ -91,7 +91,7 @@ def _current_panels(result, columns, ylabels, title, path, ncol=2, transform=Non
             ax.set_ylim(*_zoom(np.concatenate(ys)))
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=2)
-    for ax in axes[len(columns):]:
+    for ax in axes[len(columns) :]:
         ax.set_visible(False)
     return _save(fig, path)
 
@@ -104,12 +104,54 @@ def _inertial(tr, col):
 def concic3_figures(out: Path, c4, cur) -> list[Path]:
     units = ("rear", "front", "left_caster", "right_caster")
     files = [
-        _unit_panels(c4, "slip_rad", "slip [rad]", "CONCIC-3, 4 A (thesis Fig. 5.3): slip angles; the steering step at 0.5 s runs off the scale", out / "fig5_3_concic3_slip.png", units, _zoom),
-        _unit_panels(c4, "F_lat_N", "F_lat [N]", "CONCIC-3, 4 A (thesis Fig. 5.4): lateral forces", out / "fig5_4_concic3_lateral_force.png", units, _zoom),
-        _current_panels(cur, [f"{u}.slip_rad" for u in units], ["slip [rad]"] * 4, "CONCIC-3 across currents (thesis Fig. 5.5): slip angles", out / "fig5_5_concic3_slip_currents.png"),
-        _current_panels(cur, [f"{u}.F_lat_N" for u in units], ["F_lat [N]"] * 4, "CONCIC-3 across currents (thesis Fig. 5.6): lateral forces", out / "fig5_6_concic3_lateral_force_currents.png"),
-        _current_panels(cur, ["u_mps", "v_mps", "r_radps"], ["u [m/s]", "v [m/s]", "r [rad/s]"], "CONCIC-3 across currents (thesis Fig. 5.7): body velocities", out / "fig5_7_concic3_velocities_currents.png", ncol=3),
-        _current_panels(cur, ["Xdot", "Ydot"], ["dX/dt [m/s]", "dY/dt [m/s]"], "CONCIC-3 across currents (thesis Fig. 5.8): velocities in the ground frame", out / "fig5_8_concic3_ground_velocities_currents.png", transform=_inertial),
+        _unit_panels(
+            c4,
+            "slip_rad",
+            "slip [rad]",
+            "CONCIC-3, 4 A (thesis Fig. 5.3): slip angles; the steering step at 0.5 s runs off the scale",
+            out / "fig5_3_concic3_slip.png",
+            units,
+            _zoom,
+        ),
+        _unit_panels(
+            c4,
+            "F_lat_N",
+            "F_lat [N]",
+            "CONCIC-3, 4 A (thesis Fig. 5.4): lateral forces",
+            out / "fig5_4_concic3_lateral_force.png",
+            units,
+            _zoom,
+        ),
+        _current_panels(
+            cur,
+            [f"{u}.slip_rad" for u in units],
+            ["slip [rad]"] * 4,
+            "CONCIC-3 across currents (thesis Fig. 5.5): slip angles",
+            out / "fig5_5_concic3_slip_currents.png",
+        ),
+        _current_panels(
+            cur,
+            [f"{u}.F_lat_N" for u in units],
+            ["F_lat [N]"] * 4,
+            "CONCIC-3 across currents (thesis Fig. 5.6): lateral forces",
+            out / "fig5_6_concic3_lateral_force_currents.png",
+        ),
+        _current_panels(
+            cur,
+            ["u_mps", "v_mps", "r_radps"],
+            ["u [m/s]", "v [m/s]", "r [rad/s]"],
+            "CONCIC-3 across currents (thesis Fig. 5.7): body velocities",
+            out / "fig5_7_concic3_velocities_currents.png",
+            ncol=3,
+        ),
+        _current_panels(
+            cur,
+            ["Xdot", "Ydot"],
+            ["dX/dt [m/s]", "dY/dt [m/s]"],
+            "CONCIC-3 across currents (thesis Fig. 5.8): velocities in the ground frame",
+            out / "fig5_8_concic3_ground_velocities_currents.png",
+            transform=_inertial,
+        ),
     ]
     fig, (ax,) = _panels("CONCIC-3 across currents (thesis Fig. 5.9): trajectories", 1, 1)
     for (variant, label), colour in zip(CURRENT_RUNS, COLOURS):
@@ -130,7 +172,15 @@ def concic2_figures(out: Path, c2) -> list[Path]:
     t = a["time_s"]
     files = []
     fig, axes = _panels("CONCIC-2, I1 = 1.6 A, I2 = 1.36 A (thesis Figs. 5.11, 5.12): accelerations and velocities", 4)
-    for ax, (col, rate, label) in zip(axes, (("u_mps", True, "du/dt [m/s^2]"), ("r_radps", True, "dr/dt [rad/s^2]"), ("u_mps", False, "u [m/s]"), ("r_radps", False, "r [rad/s]"))):
+    for ax, (col, rate, label) in zip(
+        axes,
+        (
+            ("u_mps", True, "du/dt [m/s^2]"),
+            ("r_radps", True, "dr/dt [rad/s^2]"),
+            ("u_mps", False, "u [m/s]"),
+            ("r_radps", False, "r [rad/s]"),
+        ),
+    ):
         ya, ym = (np.gradient(a[col], t), np.gradient(m[col], t)) if rate else (a[col], m[col])
         _engines(ax, t, ya, ym)
         ax.set_xlabel("t [s]")
@@ -177,8 +227,17 @@ def regularisation_bias(path: Path) -> Path:
         sign_bias = 1.0 - wheel_law.sat(v, eps, law)  # rolling resistance, Coulomb side friction
         alpha_bias = 1.0 - wheel_law.slip_angle(v, small * v, eps, law) / np.arctan(small)
         label = f"{law}, v_eps = {eps:g} m/s"
-        ax.loglog(v, np.where(sign_bias > 0, sign_bias, np.nan), color=colour, lw=1.6, label=f"{label}: rolling resistance, Coulomb (1 - sat)")
-        ax.loglog(v, np.where(np.abs(alpha_bias) > 1e-15, np.abs(alpha_bias), np.nan), color=colour, lw=1.0, ls="--", label=f"{label}: cornering (1 - alpha / alpha_thesis)")
+        ax.loglog(
+            v, np.where(sign_bias > 0, sign_bias, np.nan), color=colour, lw=1.6, label=f"{label}: rolling resistance, Coulomb (1 - sat)"
+        )
+        ax.loglog(
+            v,
+            np.where(np.abs(alpha_bias) > 1e-15, np.abs(alpha_bias), np.nan),
+            color=colour,
+            lw=1.0,
+            ls="--",
+            label=f"{label}: cornering (1 - alpha / alpha_thesis)",
+        )
     for x, name in ((0.0215, "CONCIC-3 1.5 A"), (0.0593, "2.5 A"), (0.116, "4 A"), (1.55, "CONCIC-2 at 10 s")):
         ax.axvline(x, color="grey", lw=0.8, ls=":")
         ax.text(x * 1.05, 1.5e-6, name, rotation=90, fontsize=7, va="bottom", ha="left")

@@ -37,7 +37,7 @@ def plot_comparison(result, path: str | Path) -> Path:
                 ax.set_xlabel("t [s]")
                 ax.set_ylabel(label, fontsize=8)
         ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=8)
     fig.suptitle(f"{result.case.name}: {spec.name} — analytic vs MuJoCo ({'PASS' if result.ok else 'FAIL'})")

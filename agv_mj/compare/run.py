@@ -59,16 +59,33 @@ class Result:
                 out.append(f"{b.name}: MuJoCo does not converge as its step is refined (order {b.order:.2g})")
             elif not b.ok:
                 out.append(
-                    f"{b.name}: max error {b.error:.4g} at t = {b.t_max_s:.3f} s; once MuJoCo's discretisation ({b.disc:.3g}) is extrapolated away "
+                    f"{b.name}: max error {b.error:.4g} at t = {b.t_max_s:.3f} s; once MuJoCo's discretisation "
+                    f"({b.disc:.3g}) is extrapolated away "
                     f"{b.limit:.4g} remains, above the documented difference {b.model_difference:g} (+ {b.floor:.2g})"
                 )
-        out += [f"{s.name}: max error {s.max_abs:.4g} at t = {s.t_max_s:.3f} s (RMS {s.rms:.4g}, normalised {s.normalised:.3g}) exceeds {s.tolerance_text()}" for s in self.bounds if not s.ok]
-        out += [f"check '{c.claim}' on {c.engine}: {c.detail}; expected {'to hold' if c.expected else 'not to hold'}" for c in self.checks if not c.ok]
+        out += [
+            f"{s.name}: max error {s.max_abs:.4g} at t = {s.t_max_s:.3f} s (RMS {s.rms:.4g}, normalised "
+            f"{s.normalised:.3g}) exceeds {s.tolerance_text()}"
+            for s in self.bounds
+            if not s.ok
+        ]
+        out += [
+            f"check '{c.claim}' on {c.engine}: {c.detail}; expected {'to hold' if c.expected else 'not to hold'}"
+            for c in self.checks
+            if not c.ok
+        ]
         return out
 
 
 def run_analytic(case: Case, schedule=None) -> Trace:
-    return engines.simulate(case.vehicle, schedule or case.schedule, engine="analytic", analytic=case.analytic, duration_s=case.duration_s, output_dt_s=case.output_dt_s)
+    return engines.simulate(
+        case.vehicle,
+        schedule or case.schedule,
+        engine="analytic",
+        analytic=case.analytic,
+        duration_s=case.duration_s,
+        output_dt_s=case.output_dt_s,
+    )
 
 
 def mujoco_step(case: Case) -> float:
@@ -80,8 +97,12 @@ def run_mujoco(case: Case, schedule=None, *, timestep_s: float | None = None) ->
     """The case's MuJoCo run; with ``timestep_s`` (and the slip time constant following it, 2 steps) refined."""
     opts = case.mujoco
     if timestep_s is not None:
-        opts = replace(opts, timestep_s=timestep_s, tau_slip_s=None if opts.tau_slip_s is None else opts.tau_slip_s * timestep_s / mujoco_step(case))
-    return engines.simulate(case.vehicle, schedule or case.schedule, engine="mujoco", mujoco=opts, duration_s=case.duration_s, output_dt_s=case.output_dt_s)
+        opts = replace(
+            opts, timestep_s=timestep_s, tau_slip_s=None if opts.tau_slip_s is None else opts.tau_slip_s * timestep_s / mujoco_step(case)
+        )
+    return engines.simulate(
+        case.vehicle, schedule or case.schedule, engine="mujoco", mujoco=opts, duration_s=case.duration_s, output_dt_s=case.output_dt_s
+    )
 
 
 def compare(case: Case) -> Result:
@@ -106,8 +127,18 @@ def compare(case: Case) -> Result:
                 checks.append(run_check(c, traces, engine))
     dpos, dyaw = final_pose_errors(a, ms[0])
     return Result(
-        case=case, analytic=a, mujoco=ms[0], refined=tuple(ms[1:]), budgets=budgets, pose=pose, bounds=bounds, checks=tuple(checks),
-        final_position_m=dpos, final_yaw_rad=dyaw, seconds={"analytic": t1 - t0, "mujoco": t2 - t1, "variants": t3 - t2}, variants=variants,
+        case=case,
+        analytic=a,
+        mujoco=ms[0],
+        refined=tuple(ms[1:]),
+        budgets=budgets,
+        pose=pose,
+        bounds=bounds,
+        checks=tuple(checks),
+        final_position_m=dpos,
+        final_yaw_rad=dyaw,
+        seconds={"analytic": t1 - t0, "mujoco": t2 - t1, "variants": t3 - t2},
+        variants=variants,
     )
 
 

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from agv_mj.errors import EngineError
 from agv_mj.analytic import compiled
 from agv_mj.analytic.model import IR, IU, IV, NBODY, Model
+from agv_mj.errors import EngineError
 from agv_mj.vehicle.kinematics import inverse_kinematics
 
 # Singular values of the drive below this fraction of the largest are not used: no current is spent on a direction it barely reaches.
@@ -60,7 +60,11 @@ class InverseDynamics:
         self.outputs = list(outputs) if outputs is not None else default_outputs(model)
         self.driven = np.flatnonzero(model.arr.is_driven)
         self.names = model.names
-        w = np.ones(len(self.driven)) if weights is None else np.asarray([weights.get(self.names[k], 1.0) for k in self.driven], dtype=float)
+        w = (
+            np.ones(len(self.driven))
+            if weights is None
+            else np.asarray([weights.get(self.names[k], 1.0) for k in self.driven], dtype=float)
+        )
         if np.any(w <= 0):
             raise EngineError("inverse dynamics: every current weight must be > 0")
         self.w_sqrt_inv = 1.0 / np.sqrt(w)
@@ -75,15 +79,25 @@ class InverseDynamics:
     def body_velocity(self, speed, yaw_rate, lateral=0.0):
         """``(u, v, r)`` at the body origin for P moving at ``speed`` forward and ``lateral`` sideways with yaw rate ``yaw_rate``."""
         if self.fixed and np.any(np.asarray(lateral) != 0):
-            raise EngineError(f"inverse kinematics: the fixed wheels {', '.join(repr(u.name) for u in self.fixed)} cannot move sideways: lateral speed {lateral!r} m/s of the tracked point cannot be realised")
+            raise EngineError(
+                f"inverse kinematics: the fixed wheels {', '.join(repr(u.name) for u in self.fixed)} cannot move "
+                f"sideways: lateral speed {lateral!r} m/s of the tracked point cannot be realised"
+            )
         return speed, lateral - yaw_rate * self.x_P, yaw_rate
 
     def check_realisable(self, u, v, r, tol=1e-9) -> None:
         """Refuse a body velocity that makes a fixed wheel slip sideways."""
-        bad = [(x.name, v + r * x.wheel_centre_xy(0.0)[0]) for x in self.fixed if abs(v + r * x.wheel_centre_xy(0.0)[0]) > tol * (1 + abs(u) + abs(v))]
+        bad = [
+            (x.name, v + r * x.wheel_centre_xy(0.0)[0])
+            for x in self.fixed
+            if abs(v + r * x.wheel_centre_xy(0.0)[0]) > tol * (1 + abs(u) + abs(v))
+        ]
         if bad:
             what = ", ".join(f"{n!r} at {s:.3g} m/s" for n, s in bad)
-            raise EngineError(f"inverse kinematics: the motion (u, v, r) = ({u:.4g}, {v:.4g}, {r:.4g}) makes the fixed wheels slip sideways ({what}): a vehicle with fixed wheels cannot move sideways at their axle")
+            raise EngineError(
+                f"inverse kinematics: the motion (u, v, r) = ({u:.4g}, {v:.4g}, {r:.4g}) makes the fixed wheels slip "
+                f"sideways ({what}): a vehicle with fixed wheels cannot move sideways at their axle"
+            )
 
     def kinematics(self, u, v, r) -> tuple[np.ndarray, np.ndarray]:
         """Steering angles and wheel speeds of every unit (one inverse-kinematics call)."""
@@ -96,7 +110,9 @@ class InverseDynamics:
         return self.kinematics(u, v, r)[0]
 
     def speed_map(self, q, steer) -> np.ndarray:
-        """``G`` with wheel spins ``omega = G (u, v, r)`` at state ``q`` and steering ``steer`` (pure rolling; exact: linear in the velocities)."""
+        """``G`` with wheel spins ``omega = G (u, v, r)`` at state ``q`` and steering ``steer`` (pure rolling; exact: linear in the
+        velocities).
+        """
         n = self.model.n
         G = np.empty((n, 3))
         for j, idx in enumerate((IU, IV, IR)):
@@ -146,7 +162,10 @@ class InverseDynamics:
             scale = np.abs(rhs) + np.abs(CB).max(axis=1) * (np.abs(i_d).max() + 1.0) * 1e-9
             bad = [OUTPUT_NAMES[self.outputs[j]] for j in range(len(rows)) if abs(resid[j]) > 1e-6 * (scale[j] + 1e-9) + 1e-12]
             if bad:
-                raise EngineError(f"inverse dynamics: {', '.join(bad)} cannot be produced by the drive currents at these steering angles (the driven wheels' forces do not span it)")
+                raise EngineError(
+                    f"inverse dynamics: {', '.join(bad)} cannot be produced by the drive currents at these steering "
+                    f"angles (the driven wheels' forces do not span it)"
+                )
         out = np.zeros(self.model.n)
         out[self.driven] = i_d
         return out

@@ -25,9 +25,9 @@ import numpy as np
 from agv_mj.analytic import compiled
 from agv_mj.analytic.model import IP, IPHI, IR, IU, IV, IX, NBODY, Model
 from agv_mj.control.inverse import InverseDynamics
-from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.control.reference import reference_of
 from agv_mj.control.tracker import Gains, Tracker
+from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.formats.path import PathFile
 
 
@@ -64,7 +64,9 @@ def linearise(model: Model, q0, steer, current) -> tuple[np.ndarray, np.ndarray]
 
 
 def cruise_point(model: Model, speed_mps: float):
-    """Straight running at ``speed_mps``: ``(q0, steer, current)`` with the currents that hold the speed (inverse dynamics, zero acceleration)."""
+    """Straight running at ``speed_mps``: ``(q0, steer, current)`` with the currents that hold the speed (inverse dynamics, zero
+    acceleration).
+    """
     inv = InverseDynamics(model)
     q = model.initial_state()
     u, v, r = inv.body_velocity(speed_mps, 0.0)
@@ -80,11 +82,15 @@ def cruise_point(model: Model, speed_mps: float):
 def straight_path(length_m: float, cruise_mps: float) -> PathFile:
     from agv_mj.formats.path import PathHeader, SpeedProfile, Straight
 
-    return PathFile(path=PathHeader(name="straight"), segments=(Straight(length_m=length_m),), speed=SpeedProfile(cruise_mps=cruise_mps, accel_mps2=1.0))
+    return PathFile(
+        path=PathHeader(name="straight"), segments=(Straight(length_m=length_m),), speed=SpeedProfile(cruise_mps=cruise_mps, accel_mps2=1.0)
+    )
 
 
 def closed_loop_eigenvalues(model: Model, speed_mps: float, gains: Gains = Gains()) -> np.ndarray:
-    """Continuous-time equivalents of the closed loop's eigenvalues about straight running at ``speed_mps``, sorted by real part (largest first)."""
+    """Continuous-time equivalents of the closed loop's eigenvalues about straight running at ``speed_mps``, sorted by real part (largest
+    first).
+    """
     ref = reference_of(straight_path(1e4, speed_mps))
     q0, steer0, _ = cruise_point(model, speed_mps)
     T = 1.0 / gains.rate_hz

@@ -40,7 +40,9 @@ class Track:
         return tuple(np.interp(s, self.s, a) for a in (self.x, self.y, self.heading, self.kappa, self.dkappa))
 
     def nearest(self, x, y, s_guess: float, window_m: float = 0.5) -> tuple[float, float, float]:
-        """``(s, signed cross-track error, path heading)`` of the point nearest to (x, y) within ``window_m`` of ``s_guess`` (left of the path positive)."""
+        """``(s, signed cross-track error, path heading)`` of the point nearest to (x, y) within ``window_m`` of ``s_guess`` (left of the
+        path positive).
+        """
         i0, i1 = np.searchsorted(self.s, [s_guess - window_m, s_guess + window_m])
         i1 = max(i1, i0 + 2)
         xs, ys = self.x[i0:i1], self.y[i0:i1]
@@ -162,7 +164,16 @@ class Reference:
     def at(self, t: float) -> dict:
         s, v, a = self.plan.at(t)
         x, y, h, k, dk = self.track.at(s)
-        return {"s": s, "x": float(x), "y": float(y), "heading": float(h), "speed": v, "accel": a, "yaw_rate": v * float(k), "yaw_accel": a * float(k) + v * v * float(dk)}
+        return {
+            "s": s,
+            "x": float(x),
+            "y": float(y),
+            "heading": float(h),
+            "speed": v,
+            "accel": a,
+            "yaw_rate": v * float(k),
+            "yaw_accel": a * float(k) + v * v * float(dk),
+        }
 
 
 def reference_of(path: PathFile, cruise_mps: float | None = None) -> Reference:

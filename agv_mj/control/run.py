@@ -48,7 +48,9 @@ class TrackRun:
 
 
 def compare_runs(runs: dict) -> dict:
-    """How far apart the engines' runs are: RMS difference of their cross-track errors and the largest distance between their tracked points."""
+    """How far apart the engines' runs are: RMS difference of their cross-track errors and the largest distance between their tracked
+    points.
+    """
     a, m = runs["analytic"], runs["mujoco"]
     k = min(len(a.time_s), len(m.time_s))
     return {
@@ -105,6 +107,15 @@ def track(
             plant.advance(steer, current, T)
     sl = slice(0, last + 1)
     return TrackRun(
-        engine=engine, time_s=t[sl], point_xy=P[sl], states=Q[sl], steer=S[sl], current=I[sl], cross_track_m=E[sl],
-        heading_err_rad=H[sl], ref_xy=RP[sl], omega=W[sl], qpos=None if QP is None else QP[sl],
+        engine=engine,
+        time_s=t[sl],
+        point_xy=P[sl],
+        states=Q[sl],
+        steer=S[sl],
+        current=I[sl],
+        cross_track_m=E[sl],
+        heading_err_rad=H[sl],
+        ref_xy=RP[sl],
+        omega=W[sl],
+        qpos=None if QP is None else QP[sl],
     )

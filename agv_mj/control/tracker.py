@@ -34,7 +34,6 @@ from agv_mj.control.inverse import InverseDynamics
 from agv_mj.control.reference import Reference
 from agv_mj.engines import Measurement
 
-
 HOLD_MPS = 1e-3  # below this speed of its joint a steered wheel keeps its angle
 
 

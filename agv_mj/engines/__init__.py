@@ -20,7 +20,21 @@ REGISTRY: dict[str, Engine] = {e.name: e for e in (AnalyticEngine(), MujocoEngin
 NAMES = ENGINE_NAMES
 assert tuple(REGISTRY) == NAMES, "formats.options.ENGINE_NAMES names the registered engines"
 
-__all__ = ["NAMES", "REGISTRY", "Engine", "Measurement", "Plant", "get", "options_of", "plant", "prepare", "simulate", "simulate_batch", "step_s", "trace_columns"]
+__all__ = [
+    "NAMES",
+    "REGISTRY",
+    "Engine",
+    "Measurement",
+    "Plant",
+    "get",
+    "options_of",
+    "plant",
+    "prepare",
+    "simulate",
+    "simulate_batch",
+    "step_s",
+    "trace_columns",
+]
 
 
 def get(name: str) -> Engine:
@@ -38,31 +52,72 @@ def options_of(engine: Engine, *, analytic: AnalyticOptions | None = None, mujoc
 
 
 def simulate(
-    vehicle, schedule=None, *, engine: str = "analytic", model: ModelOptions | None = None, analytic: AnalyticOptions | None = None,
-    mujoco: MujocoOptions | None = None, duration_s: float | None = None, output_dt_s: float = 0.01, progress=None,
+    vehicle,
+    schedule=None,
+    *,
+    engine: str = "analytic",
+    model: ModelOptions | None = None,
+    analytic: AnalyticOptions | None = None,
+    mujoco: MujocoOptions | None = None,
+    duration_s: float | None = None,
+    output_dt_s: float = 0.01,
+    progress=None,
 ) -> Trace:
     """One run from rest on the engine called ``engine``."""
     e = get(engine)
-    return e.simulate(prepare(vehicle, model), schedule, duration_s=duration_s, options=options_of(e, analytic=analytic, mujoco=mujoco), output_dt_s=output_dt_s, progress=progress)
+    return e.simulate(
+        prepare(vehicle, model),
+        schedule,
+        duration_s=duration_s,
+        options=options_of(e, analytic=analytic, mujoco=mujoco),
+        output_dt_s=output_dt_s,
+        progress=progress,
+    )
 
 
 def simulate_batch(
-    vehicles, schedules, duration_s: float, *, engine: str = "analytic", model: ModelOptions | None = None, analytic: AnalyticOptions | None = None,
-    mujoco: MujocoOptions | None = None, output_dt_s: float = 0.01, progress=None, workers: int | None = None,
+    vehicles,
+    schedules,
+    duration_s: float,
+    *,
+    engine: str = "analytic",
+    model: ModelOptions | None = None,
+    analytic: AnalyticOptions | None = None,
+    mujoco: MujocoOptions | None = None,
+    output_dt_s: float = 0.01,
+    progress=None,
+    workers: int | None = None,
 ) -> list[Trace]:
     """One trace per ``(vehicle, schedule)`` on the engine called ``engine``."""
     e = get(engine)
     vs = [prepare(v, model) for v in vehicles]
-    return e.simulate_batch(vs, schedules, duration_s, options=options_of(e, analytic=analytic, mujoco=mujoco), output_dt_s=output_dt_s, progress=progress, workers=workers)
+    return e.simulate_batch(
+        vs,
+        schedules,
+        duration_s,
+        options=options_of(e, analytic=analytic, mujoco=mujoco),
+        output_dt_s=output_dt_s,
+        progress=progress,
+        workers=workers,
+    )
 
 
-def plant(vehicle, *, engine: str = "analytic", model: ModelOptions | None = None, analytic: AnalyticOptions | None = None, mujoco: MujocoOptions | None = None) -> Plant:
+def plant(
+    vehicle,
+    *,
+    engine: str = "analytic",
+    model: ModelOptions | None = None,
+    analytic: AnalyticOptions | None = None,
+    mujoco: MujocoOptions | None = None,
+) -> Plant:
     """The engine called ``engine`` as a plant for a controller."""
     e = get(engine)
     return e.plant(prepare(vehicle, model), options_of(e, analytic=analytic, mujoco=mujoco))
 
 
-def step_s(vehicle, *, engine: str, model: ModelOptions | None = None, analytic: AnalyticOptions | None = None, mujoco: MujocoOptions | None = None) -> float:
+def step_s(
+    vehicle, *, engine: str, model: ModelOptions | None = None, analytic: AnalyticOptions | None = None, mujoco: MujocoOptions | None = None
+) -> float:
     """The step the engine called ``engine`` integrates ``vehicle`` at."""
     e = get(engine)
     return e.step_s(prepare(vehicle, model), options_of(e, analytic=analytic, mujoco=mujoco))

@@ -16,7 +16,9 @@ OMEGA_ROW = 4  # compiled outputs: slip, F_lat, F_long, F_z, omega, ...
 
 
 class AnalyticPlant:
-    """The compiled analytic engine, one control period at a time (RK4 at ``dt_s``; ideal steering re-matches the wheels' spin on each change).
+    """The compiled analytic engine, one control period at a time.
+
+    RK4 at ``dt_s``; ideal steering re-matches the wheels' spin on each change.
 
     The model, its C structure and one held input schedule are built once;
     each period only sets the held values and integrates.
@@ -58,10 +60,20 @@ class AnalyticEngine:
     Options = AnalyticOptions
 
     def simulate(self, vehicle, schedule=None, *, duration_s=None, options=None, output_dt_s=0.01, progress=None):
-        return analytic_run.simulate(vehicle, schedule, duration_s=duration_s, options=options or AnalyticOptions(), output_dt_s=output_dt_s, progress=progress)
+        return analytic_run.simulate(
+            vehicle, schedule, duration_s=duration_s, options=options or AnalyticOptions(), output_dt_s=output_dt_s, progress=progress
+        )
 
     def simulate_batch(self, vehicles, schedules, duration_s, *, options=None, output_dt_s=0.01, progress=None, workers=None):
-        return analytic_run.simulate_batch(vehicles, schedules, duration_s, options=options or AnalyticOptions(), output_dt_s=output_dt_s, progress=progress, workers=workers)
+        return analytic_run.simulate_batch(
+            vehicles,
+            schedules,
+            duration_s,
+            options=options or AnalyticOptions(),
+            output_dt_s=output_dt_s,
+            progress=progress,
+            workers=workers,
+        )
 
     def plant(self, vehicle, options=None) -> AnalyticPlant:
         return AnalyticPlant(vehicle, options or AnalyticOptions())

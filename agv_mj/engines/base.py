@@ -50,9 +50,20 @@ class Engine(Protocol):
     name: str
     Options: type
 
-    def simulate(self, vehicle: PreparedVehicle, schedule: Schedule | None = None, *, duration_s: float | None = None, options=None, output_dt_s: float = 0.01, progress=None) -> Trace: ...
+    def simulate(
+        self,
+        vehicle: PreparedVehicle,
+        schedule: Schedule | None = None,
+        *,
+        duration_s: float | None = None,
+        options=None,
+        output_dt_s: float = 0.01,
+        progress=None,
+    ) -> Trace: ...
 
-    def simulate_batch(self, vehicles, schedules, duration_s: float, *, options=None, output_dt_s: float = 0.01, progress=None, workers: int | None = None) -> list[Trace]: ...
+    def simulate_batch(
+        self, vehicles, schedules, duration_s: float, *, options=None, output_dt_s: float = 0.01, progress=None, workers: int | None = None
+    ) -> list[Trace]: ...
 
     def plant(self, vehicle: PreparedVehicle, options=None) -> Plant: ...
 

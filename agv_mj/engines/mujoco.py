@@ -69,10 +69,20 @@ class MujocoEngine:
     Options = MujocoOptions
 
     def simulate(self, vehicle, schedule=None, *, duration_s=None, options=None, output_dt_s=0.01, progress=None):
-        return mujoco_run.simulate(vehicle, schedule, duration_s=duration_s, options=options or MujocoOptions(), output_dt_s=output_dt_s, progress=progress)
+        return mujoco_run.simulate(
+            vehicle, schedule, duration_s=duration_s, options=options or MujocoOptions(), output_dt_s=output_dt_s, progress=progress
+        )
 
     def simulate_batch(self, vehicles, schedules, duration_s, *, options=None, output_dt_s=0.01, progress=None, workers=None):
-        return batch.simulate_batch(vehicles, schedules, duration_s, options=options or MujocoOptions(), output_dt_s=output_dt_s, progress=progress, workers=workers or 2)
+        return batch.simulate_batch(
+            vehicles,
+            schedules,
+            duration_s,
+            options=options or MujocoOptions(),
+            output_dt_s=output_dt_s,
+            progress=progress,
+            workers=workers or 2,
+        )
 
     def plant(self, vehicle, options=None) -> MujocoPlant:
         return MujocoPlant(vehicle, options or MujocoOptions())
@@ -84,4 +94,7 @@ class MujocoEngine:
         """What a user should know of the step a run used: MuJoCo's, where it was chosen for them."""
         if (options or MujocoOptions()).timestep_s is not None:
             return None
-        return f"note: MuJoCo time step {trace.meta['dt_s'] * 1e3:g} ms, the longest of 0.5 ms, 0.25 ms, ... within the model's stability limit (--timestep to set it)"
+        return (
+            f"note: MuJoCo time step {trace.meta['dt_s'] * 1e3:g} ms, the longest of 0.5 ms, 0.25 ms, ... "
+            "within the model's stability limit (--timestep to set it)"
+        )

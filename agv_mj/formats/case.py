@@ -40,7 +40,9 @@ class SignalTolerance:
     """
 
     name: str = decl(doc="Trace column, e.g. u_mps or front.slip_rad.")
-    model_difference: float = decl(0.0, ge=0, doc="Largest documented |analytic - MuJoCo| that remains as MuJoCo's step goes to 0 (0: the same model in both).")
+    model_difference: float = decl(
+        0.0, ge=0, doc="Largest documented |analytic - MuJoCo| that remains as MuJoCo's step goes to 0 (0: the same model in both)."
+    )
     note: str = decl("", doc="What the documented modelling difference is and where its size comes from (required when it is not 0).")
     max_abs: float | None = decl(None, doc="Optional fixed bound on max |analytic - mujoco| over the run.", gt=0)
     normalised: float | None = decl(None, doc="Optional fixed bound on max error / range of the analytic signal.", gt=0)
@@ -64,7 +66,9 @@ class Check:
         "oscillates: the signal's rate changes sign at least tol times in the window."
     )
     signals: tuple[str, ...] = decl(doc="Trace columns the check reads; `name:column` reads the run of the variant `name`.")
-    of: Literal["value", "rate"] = decl("value", doc="Check the signal itself or its rate of change (d/dt, e.g. accelerations from velocities).")
+    of: Literal["value", "rate"] = decl(
+        "value", doc="Check the signal itself or its rate of change (d/dt, e.g. accelerations from velocities)."
+    )
     t_start_s: float = decl(0.0, doc="Start of the window.", ge=0)
     t_end_s: float | None = decl(None, doc="End of the window (default: end of run).", gt=0)
     tol: float = decl(0.0, doc="The threshold of the test (see kind).", ge=0)
@@ -91,7 +95,9 @@ class Check:
 class FinalPose:
     """The final pose, held to its error budget like a signal."""
 
-    position_difference_m: float = decl(0.0, ge=0, doc="Documented distance between the final positions that remains as MuJoCo's step goes to 0.")
+    position_difference_m: float = decl(
+        0.0, ge=0, doc="Documented distance between the final positions that remains as MuJoCo's step goes to 0."
+    )
     yaw_difference_rad: float = decl(0.0, ge=0, doc="Documented final yaw difference that remains as MuJoCo's step goes to 0.")
     note: str = decl("", doc="What the documented difference is (required when one is not 0).")
 
@@ -110,8 +116,12 @@ class CaseFile:
     model: ModelOptions = decl(ModelOptions(), doc="Physics options of both engines.")
     analytic: AnalyticOptions = decl(AnalyticOptions(), doc="Analytic engine options.")
     mujoco: MujocoOptions = decl(MujocoOptions(), doc="MuJoCo engine options.")
-    overrides: Mapping[str, Scalar] = decl({}, doc="Changes to the vehicle file: `\"units.<name>.<field>\" = value` (a path into the file, a unit by name).")
-    variants: Mapping[str, Schedule] = decl({}, doc="Further input schedules `[variants.<name>]` run on both engines for claims across runs (`<name>:<column>`).")
+    overrides: Mapping[str, Scalar] = decl(
+        {}, doc='Changes to the vehicle file: `"units.<name>.<field>" = value` (a path into the file, a unit by name).'
+    )
+    variants: Mapping[str, Schedule] = decl(
+        {}, doc="Further input schedules `[variants.<name>]` run on both engines for claims across runs (`<name>:<column>`)."
+    )
     signals: tuple[SignalTolerance, ...] = decl(doc="Compared signals (`[[signals]]`).", min_items=1)
     final_pose: FinalPose = decl(FinalPose(), doc="The final pose's documented difference.")
     checks: tuple[Check, ...] = decl((), doc="Qualitative claims (`[[checks]]`).")

@@ -128,6 +128,7 @@ def default_of(f: dataclasses.Field) -> Any:
         return f.default_factory()
     return MISSING
 
+
 # --------------------------------------------------------------- type analysis
 
 
@@ -193,6 +194,7 @@ def inner_type(tp):
         tp = get_args(tp)[0]
     return tp
 
+
 # ------------------------------------------------------------- back to a document
 
 
@@ -222,7 +224,7 @@ def to_doc(obj, *, skip_defaults: bool = False) -> Any:
             out[variants.key] = getattr(obj, variants.key)
         elif getattr(cls, "TAG", None) is not None and cls in _TAG_KEYS:
             out[_TAG_KEYS[cls]] = cls.TAG
-        for key, f, d, tp in file_fields(cls):
+        for key, f, _, _ in file_fields(cls):
             v = getattr(obj, f.name)
             if v is None or key in out:
                 continue
@@ -250,9 +252,13 @@ def register_tagged(tp) -> Any:
 
 def partial_of(cls):
     """A declared dataclass with the fields of ``cls``, every one optional (``None``): an override of some of them."""
-    specs = [(f.name, tp if optional_of(tp)[1] else tp | None, field(default=None, metadata={"decl": d})) for _, f, d, tp in file_fields(cls)]
+    specs = [
+        (f.name, tp if optional_of(tp)[1] else tp | None, field(default=None, metadata={"decl": d})) for _, f, d, tp in file_fields(cls)
+    ]
     doc = f"Any of the fields of {cls.__name__}, each overriding the value it replaces."
-    return dataclasses.make_dataclass(f"Partial{cls.__name__}", specs, frozen=True, kw_only=True, namespace={"__doc__": doc, "__module__": cls.__module__})
+    return dataclasses.make_dataclass(
+        f"Partial{cls.__name__}", specs, frozen=True, kw_only=True, namespace={"__doc__": doc, "__module__": cls.__module__}
+    )
 
 
 def overridden(base: dict, partial) -> dict:

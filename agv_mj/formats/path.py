@@ -54,7 +54,9 @@ class Clothoid:
     curvature_end_per_m: float = decl(doc="Curvature at the end (the start's is the previous segment's end).", ge=-1e3, le=1e3)
 
 
-Segment = register_tagged(Annotated[Straight | Arc | Clothoid, Tagged("type", "One piece of the path, joined tangentially to the previous one.")])
+Segment = register_tagged(
+    Annotated[Straight | Arc | Clothoid, Tagged("type", "One piece of the path, joined tangentially to the previous one.")]
+)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -5,15 +5,29 @@ from __future__ import annotations
 import dataclasses
 from typing import Mapping, get_args
 
-from agv_mj.formats.declare import Decl, MISSING, default_of, file_fields, inner_type, kind_of, tagged_members
+from agv_mj.formats.declare import MISSING, Decl, default_of, file_fields, inner_type, kind_of, tagged_members
 
 
 def type_text(tp, d: Decl, f: dataclasses.Field | None = None) -> str:
     """Short type, bounds and default for a docs table, e.g. ``number > 0, default 0``."""
     kind = kind_of(tp)
     inner = inner_type(tp)
-    words = {"number": "number", "integer": "integer", "boolean": "true/false", "string": "text", "pair": "[x, y]" if not d.increasing else "[min, max]",
-             "numbers": "list of numbers", "strings": "list of text", "scalars": "list of values", "scalar": "value", "map": "table of name = value", "tables": "array of tables", "tagged": "table", "variants": "table", "table": "table"}
+    words = {
+        "number": "number",
+        "integer": "integer",
+        "boolean": "true/false",
+        "string": "text",
+        "pair": "[x, y]" if not d.increasing else "[min, max]",
+        "numbers": "list of numbers",
+        "strings": "list of text",
+        "scalars": "list of values",
+        "scalar": "value",
+        "map": "table of name = value",
+        "tables": "array of tables",
+        "tagged": "table",
+        "variants": "table",
+        "table": "table",
+    }
     if kind == "choice":
         text = " \\| ".join(f"`{c}`" for c in get_args(inner))
     elif kind == "map":
@@ -95,7 +109,7 @@ def declared_paths(tp, prefix: str = "") -> set[str]:
     kind = kind_of(tp)
     inner = inner_type(tp)
     if kind in ("table", "variants"):
-        for key, f, d, ftp in file_fields(inner):
+        for key, _, _, ftp in file_fields(inner):
             p = f"{prefix}.{key}" if prefix else key
             out.add(p)
             out |= declared_paths(ftp, p)

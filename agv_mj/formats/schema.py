@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Mapping, get_args
 
-from agv_mj.formats.declare import Decl, MISSING, default_of, file_fields, inner_type, is_required, kind_of, tagged_members, variant_fields
+from agv_mj.formats.declare import MISSING, Decl, default_of, file_fields, inner_type, is_required, kind_of, tagged_members, variant_fields
 
 
 def _bounds_schema(d: Decl) -> dict:
@@ -52,11 +52,14 @@ def schema_of(tp, d: Decl | None = None) -> dict:
     elif kind == "scalars":
         s.update(type="array", items={"type": ["number", "string", "boolean"]}, minItems=1)
     elif kind == "map":
-        s.update(type="object", additionalProperties=schema_of(get_args(tp)[1], Decl(doc="", **{k: getattr(d, k) for k in ("gt", "ge", "lt", "le")})))
+        s.update(
+            type="object",
+            additionalProperties=schema_of(get_args(tp)[1], Decl(doc="", **{k: getattr(d, k) for k in ("gt", "ge", "lt", "le")})),
+        )
+        if d.max_items is not None:
+            s["maxProperties"] = d.max_items
     elif kind == "tables":
         s.update(type="array", items=schema_of(get_args(tp)[0]), minItems=d.min_items)
-        if d.max_items is not None:
-            s["maxItems"] = d.max_items
     elif kind == "tagged":
         members, tag = tagged_members(tp)
         s["oneOf"] = [table_schema(m, {tag.key: {"const": t}}) for t, m in members.items()]
@@ -65,6 +68,9 @@ def schema_of(tp, d: Decl | None = None) -> dict:
         s["oneOf"] = [table_schema(tp, {v.key: {"const": k}}, only=variant_fields(tp, k)) for k in v.docs]
     else:
         s.update(table_schema(tp))
+    # The validator's limit on entries, for every kind that has entries (validate.py enforces the same).
+    if d.max_items is not None and s.get("type") == "array" and kind != "pair":
+        s["maxItems"] = d.max_items
     return s
 
 
@@ -79,7 +85,7 @@ def table_schema(cls, extra: dict | None = None, only: Mapping | None = None) ->
         dflt = _jsonable(default_of(f))
         if dflt is not MISSING and dflt is not None:
             props[key]["default"] = dflt
-        if (only[f.name] if only is not None else is_required(f)):
+        if only[f.name] if only is not None else is_required(f):
             req.append(key)
     props.update(extra or {})
     doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")

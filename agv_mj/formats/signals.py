@@ -58,7 +58,13 @@ class Signal:
 
     @staticmethod
     def sine(amplitude: float, frequency_hz: float, *, phase_rad=0.0, offset=0.0, start_s=0.0) -> "Sine":
-        return Sine(amplitude=float(amplitude), frequency_hz=float(frequency_hz), phase_rad=float(phase_rad), offset=float(offset), start_s=float(start_s))
+        return Sine(
+            amplitude=float(amplitude),
+            frequency_hz=float(frequency_hz),
+            phase_rad=float(phase_rad),
+            offset=float(offset),
+            start_s=float(start_s),
+        )
 
 
 def _scale(v, k):

@@ -61,7 +61,16 @@ class LatinHypercube(_Bounded):
     dist: ClassVar[str] = "lhs"
 
 
-Distribution = register_tagged(Annotated[Uniform | Normal | LatinHypercube, Tagged("dist", "How the parameter is sampled: uniform, normal, or Latin hypercube (one sample in each of `samples` equal strata, strata shuffled per parameter).")])
+Distribution = register_tagged(
+    Annotated[
+        Uniform | Normal | LatinHypercube,
+        Tagged(
+            "dist",
+            "How the parameter is sampled: uniform, normal, or Latin hypercube (one sample in each of `samples` equal "
+            "strata, strata shuffled per parameter).",
+        ),
+    ]
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -102,7 +111,13 @@ class SweepFile:
             first = next(iter(lengths))
             for k, n in lengths.items():
                 if n != lengths[first]:
-                    out.append((("list", k), n, f"has {n} values, {first!r} has {lengths[first]}: list parameters vary together and need one length"))
+                    out.append(
+                        (
+                            ("list", k),
+                            n,
+                            f"has {n} values, {first!r} has {lengths[first]}: list parameters vary together and need one length",
+                        )
+                    )
         seen = {}
         for table in ("grid", "list", "random"):
             for k in getattr(self, table):

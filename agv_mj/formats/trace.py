@@ -40,7 +40,9 @@ class Trace:
     states: dict | None = field(default=None, compare=False)
 
     @classmethod
-    def from_arrays(cls, t, body: dict, per_unit: dict, units, engine: str, meta: dict | None = None, states: dict | None = None) -> "Trace":
+    def from_arrays(
+        cls, t, body: dict, per_unit: dict, units, engine: str, meta: dict | None = None, states: dict | None = None
+    ) -> "Trace":
         """A trace from body columns (``(k,)`` each) and per-unit columns (``(k, n)`` each, unit order)."""
         cols = {"time_s": t, **{c: body[c] for c in BODY_COLUMNS[1:]}}
         for i, name in enumerate(units):
@@ -57,7 +59,11 @@ class Trace:
 
     def to_dict(self) -> dict:
         """Column name -> list of floats (JSON-ready), with the engine and what produced the trace."""
-        return {"engine": self.engine, "meta": dict(self.meta), "columns": {k: np.asarray(v, dtype=float).tolist() for k, v in self.columns.items()}}
+        return {
+            "engine": self.engine,
+            "meta": dict(self.meta),
+            "columns": {k: np.asarray(v, dtype=float).tolist() for k, v in self.columns.items()},
+        }
 
     def to_pandas(self):
         """A ``pandas.DataFrame``, one column per trace column, indexed by ``time_s`` (``pip install agv-mj[dataframe]``)."""

@@ -75,7 +75,12 @@ def _number(v, d: Decl, path, ctx, integer=False):
         return ctx.add(path, v, "must be a finite number")
     if abs(x) > MAGNITUDE_LIMIT:
         return ctx.add(path, v, f"is beyond the magnitudes agv-mj computes with: |value| <= {MAGNITUDE_LIMIT:g}")
-    bad = (d.gt is not None and not x > d.gt) or (d.ge is not None and not x >= d.ge) or (d.lt is not None and not x < d.lt) or (d.le is not None and not x <= d.le)
+    bad = (
+        (d.gt is not None and not x > d.gt)
+        or (d.ge is not None and not x >= d.ge)
+        or (d.lt is not None and not x < d.lt)
+        or (d.le is not None and not x <= d.le)
+    )
     if bad:
         return ctx.add(path, v, f"must be {d.bounds_text()}")
     return x
@@ -107,7 +112,9 @@ def validate(tp, value, path: tuple, ctx: Context, d: Decl | None = None):
     if kind == "choice":
         choices = get_args(tp)
         if not isinstance(value, str) or value not in choices:
-            return ctx.add(path, value, "is not a valid choice", choices=choices, hint=did_you_mean(value, choices) if isinstance(value, str) else None)
+            return ctx.add(
+                path, value, "is not a valid choice", choices=choices, hint=did_you_mean(value, choices) if isinstance(value, str) else None
+            )
         return value
     if kind == "pair":
         if not (isinstance(value, list) and len(value) == 2 and all(_is_number(x) for x in value)):
@@ -145,6 +152,8 @@ def validate(tp, value, path: tuple, ctx: Context, d: Decl | None = None):
     if kind == "map":
         if not isinstance(value, dict):
             return ctx.add(path, value, "must be a table of name = value")
+        if d.max_items is not None and len(value) > d.max_items:
+            return ctx.add(path, None, f"has {len(value)} entries; at most {d.max_items} are allowed")
         vt = get_args(tp)[1]
         out = {k: validate(vt, v, path + (k,), ctx, d) for k, v in value.items()}
         return BAD if any(v is BAD for v in out.values()) else out
@@ -164,10 +173,6 @@ def validate(tp, value, path: tuple, ctx: Context, d: Decl | None = None):
     if kind == "variants":
         return _validate_variants(tp, value, path, ctx)
     return validate_table(tp, value, path, ctx)
-
-
-def _where(path) -> tuple:
-    return path if path else ()
 
 
 def validate_table(cls, value, path: tuple, ctx: Context, *, skip: tuple = (), only: Mapping | None = None, extra: Mapping | None = None):
@@ -211,7 +216,9 @@ def _tag_of(value, key, choices, refused, path, ctx):
     if isinstance(tag, str) and tag.lower() in refused:
         return ctx.add(kpath, tag, refused[tag.lower()], choices=choices)
     if not isinstance(tag, str) or tag not in choices:
-        return ctx.add(kpath, tag, "is not a valid choice", choices=choices, hint=did_you_mean(tag, choices) if isinstance(tag, str) else None)
+        return ctx.add(
+            kpath, tag, "is not a valid choice", choices=choices, hint=did_you_mean(tag, choices) if isinstance(tag, str) else None
+        )
     return tag
 
 

@@ -80,7 +80,9 @@ class SpeedRolling:
     k2_s_per_m: float = decl(doc="Speed coefficient k2.", ge=0)
 
 
-RollingResistance = register_tagged(Annotated[ConstantRolling | SpeedRolling, Tagged("model", "Rolling resistance F_f = f_r * F_z opposing the rolling direction.")])
+RollingResistance = register_tagged(
+    Annotated[ConstantRolling | SpeedRolling, Tagged("model", "Rolling resistance F_f = f_r * F_z opposing the rolling direction.")]
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,7 +105,9 @@ class CorneringSideFriction:
     k_cn: ClassVar[None] = None
 
 
-SideFriction = register_tagged(Annotated[CoulombSideFriction | CorneringSideFriction, Tagged("law", "How a caster resists side slip of its contact point.")])
+SideFriction = register_tagged(
+    Annotated[CoulombSideFriction | CorneringSideFriction, Tagged("law", "How a caster resists side slip of its contact point.")]
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -134,7 +138,11 @@ class SteeringA:
 
     TAG: ClassVar[str] = "A"
     type: ClassVar[str] = "A"
-    offset_m: float = decl(0.0, doc="d: horizontal offset from joint A to the wheel centre B, perpendicular to the wheel plane: positive outwards (away from the centre line y = 0), negative inboard.")
+    offset_m: float = decl(
+        0.0,
+        doc="d: horizontal offset from joint A to the wheel centre B, perpendicular to the wheel plane: positive "
+        "outwards (away from the centre line y = 0), negative inboard.",
+    )
     column_length_m: float = decl(0.0, doc="b (Type A) or L (Type B): length of the column from joint A down to the wheel centre B.", ge=0)
     inclination_rad: ClassVar[float] = 0.0
 
@@ -153,7 +161,11 @@ class SteeringB:
 
     TAG: ClassVar[str] = "B"
     type: ClassVar[str] = "B"
-    offset_m: float = decl(0.0, doc="d: horizontal offset from joint A to the wheel centre B, along the wheel plane: positive ahead of the column, negative behind it.")
+    offset_m: float = decl(
+        0.0,
+        doc="d: horizontal offset from joint A to the wheel centre B, along the wheel plane: positive ahead of the "
+        "column, negative behind it.",
+    )
     column_length_m: float = decl(doc="b (Type A) or L (Type B): length of the column from joint A down to the wheel centre B.", ge=0)
     inclination_rad: float = decl(doc="lambda: inclination of the column from the vertical.", ge=0, lt=math.pi / 2)
 
@@ -172,7 +184,13 @@ class SteeringB:
     def check(self):
         b = self.effective_column_m
         if b < 0:
-            return [((), None, f"Type B column length L cos(lambda) - d sin(lambda) = {b:.4g} m is negative: joint A would be below the wheel centre")]
+            return [
+                (
+                    (),
+                    None,
+                    f"Type B column length L cos(lambda) - d sin(lambda) = {b:.4g} m is negative: joint A would be below the wheel centre",
+                )
+            ]
         return []
 
 
@@ -195,7 +213,9 @@ class CasterGeometry:
     column_length_m: float = decl(0.0, doc="Vertical distance from the wheel centre up to the swivel joint A.", ge=0)
     initial_angle_rad: float = decl(0.0, doc="zeta_0: initial swivel angle (0: trailing straight back).")
     swivel: Literal["free", "held"] = decl(
-        "free", doc="free: the caster turns about its swivel axis; held: it keeps its initial angle (the thesis's reading of CONCIC-3's casters, eq. 5.1.7: zeta = 0)."
+        "free",
+        doc="free: the caster turns about its swivel axis; held: it keeps its initial angle (the thesis's reading of "
+        "CONCIC-3's casters, eq. 5.1.7: zeta = 0).",
     )
 
 
@@ -206,7 +226,9 @@ _STEERED_OPT = {"steering": False, "driving_steering": False}
 
 @dataclass(frozen=True, kw_only=True)
 class Unit:
-    """One wheel unit in the body frame (ISO 8855). Units may appear in any order; the model orders them driving, steering, driving_steering, caster as the thesis does."""
+    """One wheel unit in the body frame (ISO 8855). Units may appear in any order; the model orders them driving, steering,
+    driving_steering, caster as the thesis does.
+    """
 
     VARIANTS: ClassVar[Variants] = Variants(
         "kind",
@@ -216,7 +238,9 @@ class Unit:
             "driving_steering": "motor-steered and motor-driven",
             "caster": "free swivel, free spin",
         },
-        refused={k: f"{v} are not supported: the thesis's model has only fixed, steered and caster wheels" for k, v in UNSUPPORTED_KINDS.items()},
+        refused={
+            k: f"{v} are not supported: the thesis's model has only fixed, steered and caster wheels" for k, v in UNSUPPORTED_KINDS.items()
+        },
     )
     kind: Literal["driving", "steering", "driving_steering", "caster"] = decl(doc="What the unit is.")
     name: str = decl(doc="Unique unit name (used in inputs, traces and load shares).")
@@ -225,14 +249,24 @@ class Unit:
     mass_kg: float = decl(doc="Mass of the whole unit (wheel, fork, motor).", gt=0)
     spin_inertia_kgm2: float = decl(doc="I_B: wheel inertia about its spin axle.", gt=0)
     rolling_resistance: RollingResistance = decl(doc="Rolling resistance law.")
-    cornering_stiffness_N_per_rad: float | None = decl(None, doc="C_alpha: cornering stiffness of the tyre.", gt=0, kinds={**_STEERED, "driving": True})
+    cornering_stiffness_N_per_rad: float | None = decl(
+        None, doc="C_alpha: cornering stiffness of the tyre.", gt=0, kinds={**_STEERED, "driving": True}
+    )
     steer_inertia_kgm2: float | None = decl(
-        None, doc="Inertia of the steered part about the steering axis.", gt=0, kinds={**_STEERED, "caster": True},
+        None,
+        doc="Inertia of the steered part about the steering axis.",
+        gt=0,
+        kinds={**_STEERED, "caster": True},
         kind_docs={"caster": "the polar inertia I_z of the caster about its swivel axis"},
     )
     steering: Steering | None = decl(None, doc="Steering column geometry.", kinds=_STEERED)
     steer_limits_rad: tuple[float, float] | None = decl(
-        None, doc="Steering angle limits [min, max].", ge=-math.pi, le=math.pi, increasing=True, kinds=_STEERED_OPT,
+        None,
+        doc="Steering angle limits [min, max].",
+        ge=-math.pi,
+        le=math.pi,
+        increasing=True,
+        kinds=_STEERED_OPT,
         kind_defaults={"steering": (-math.pi / 2, math.pi / 2), "driving_steering": (-math.pi / 2, math.pi / 2)},
     )
     steer_motor: SteerMotor | None = decl(None, doc="Steering motor data.", kinds=_STEERED_OPT)
@@ -297,10 +331,16 @@ class LoadModel:
     """How the normal load F_z of each wheel is obtained (thesis app. C)."""
 
     model: Literal["equal", "static", "dynamic"] = decl(
-        "equal", doc="equal: every unit carries W/n; static: statics of the rigid vehicle; dynamic: statics plus longitudinal/lateral load transfer and roll moment."
+        "equal",
+        doc="equal: every unit carries W/n; static: statics of the rigid vehicle; dynamic: statics plus "
+        "longitudinal/lateral load transfer and roll moment.",
     )
     shares: Mapping[str, float] = decl(
-        {}, doc="Explicit static share of the weight per unit name (sums to 1). Required for `static`/`dynamic` when the layout is statically indeterminate.", ge=0, le=1
+        {},
+        doc="Explicit static share of the weight per unit name (sums to 1). Required for `static`/`dynamic` when the "
+        "layout is statically indeterminate.",
+        ge=0,
+        le=1,
     )
 
 
@@ -312,12 +352,21 @@ class VehicleSpec:
     name: str = decl(doc="Vehicle name.")
     description: str = decl("", doc="Free text.")
     source_frame: Literal["iso8855", "thesis"] = decl(
-        "iso8855", key="frame",
-        doc="Frame the file's numbers are written in: iso8855 (x forward, y left, z up) or thesis (x forward, y right, z down); thesis files are converted on load.",
+        "iso8855",
+        key="frame",
+        doc="Frame the file's numbers are written in: iso8855 (x forward, y left, z up) or thesis (x forward, y "
+        "right, z down); thesis files are converted on load.",
     )
-    dof: int = decl(3, doc="Body degrees of freedom of the analytic model: 2 (u, r; v held at 0), 3 (u, v, r), 4 (u, v, p, r with sprung-mass roll).", ge=2, le=4)
+    dof: int = decl(
+        3,
+        doc="Body degrees of freedom of the analytic model: 2 (u, r; v held at 0), 3 (u, v, r), 4 (u, v, p, r with sprung-mass roll).",
+        ge=2,
+        le=4,
+    )
     body: Body = decl(doc="Mass properties.")
-    units: tuple[Unit, ...] = decl(doc="The wheel units (`[[units]]`); at most 64, the compiled engine's limit.", min_items=1, max_items=MAX_UNITS)
+    units: tuple[Unit, ...] = decl(
+        doc="The wheel units (`[[units]]`); at most 64, the compiled engine's limit.", min_items=1, max_items=MAX_UNITS
+    )
     load: LoadModel = decl(LoadModel(), doc="Normal loads.")
     inputs: Schedule | None = decl(None, doc="Input schedule: motor currents and steering angles as functions of time.")
     source: str = decl("<memory>", doc="The file the spec was read from.", internal=True)

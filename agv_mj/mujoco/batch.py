@@ -19,7 +19,16 @@ from agv_mj.vehicle.load import run_inputs
 from agv_mj.vehicle.prepared import prepare
 
 
-def simulate_batch(vehicles, schedules, duration_s: float, *, options: MujocoOptions = MujocoOptions(), output_dt_s: float = 0.01, progress=None, workers: int = 2) -> list[Trace]:
+def simulate_batch(
+    vehicles,
+    schedules,
+    duration_s: float,
+    *,
+    options: MujocoOptions = MujocoOptions(),
+    output_dt_s: float = 0.01,
+    progress=None,
+    workers: int = 2,
+) -> list[Trace]:
     """Run prepared ``vehicles[k]`` under ``schedules[k]`` in MuJoCo (the plugin law), ``workers`` variants at a time."""
     if len(vehicles) != len(schedules) or not vehicles:
         raise EngineError(f"{len(vehicles)} vehicles and {len(schedules)} schedules: give one schedule per vehicle")

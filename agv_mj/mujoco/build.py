@@ -46,6 +46,7 @@ import numpy as np
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import MujocoOptions
 from agv_mj.formats.vehicle import VehicleSpec
+from agv_mj.mujoco.sensors import add_home, add_sensors
 from agv_mj.vehicle import stability
 from agv_mj.vehicle.arrays import VehicleArrays
 from agv_mj.vehicle.mass import wheel_offset_3d
@@ -63,7 +64,11 @@ FORCE_LAW_NOTE = (
 # layout has none (lumped: the mass is in the chassis) it gets this, a 1e-12 effect.
 NEGLIGIBLE = 1e-12
 
-_INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER, "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "rk4": mujoco.mjtIntegrator.mjINT_RK4}
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
 
 
 def axis_angle_quat(axis, angle: float) -> np.ndarray:
@@ -81,11 +86,18 @@ def resolved(vehicle: PreparedVehicle, options: MujocoOptions) -> MujocoOptions:
 
 # Default classes (MuJoCo Menagerie's convention): visual geoms in group 2, collision geoms in group 3.
 VISUAL, COLLISION = "agv_visual", "agv_collision"
-MATERIALS = {"agv_chassis": [0.2, 0.4, 0.8, 0.6], "agv_sprung": [0.9, 0.5, 0.2, 0.6], "agv_wheel": [0.1, 0.1, 0.1, 1.0], "agv_column": [0.3, 0.3, 0.3, 1.0]}
+MATERIALS = {
+    "agv_chassis": [0.2, 0.4, 0.8, 0.6],
+    "agv_sprung": [0.9, 0.5, 0.2, 0.6],
+    "agv_wheel": [0.1, 0.1, 0.1, 1.0],
+    "agv_column": [0.3, 0.3, 0.3, 1.0],
+}
 
 
 def build_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, law: str = "none") -> mujoco.MjSpec:
-    """The MjSpec the engine runs: the vehicle (:func:`robot_spec`, with the wheel-law plugin for ``law = "plugin"``) on the floor of :func:`add_scene`."""
+    """The MjSpec the engine runs: the vehicle (:func:`robot_spec`, with the wheel-law plugin for ``law = "plugin"``) on the floor of
+    :func:`add_scene`.
+    """
     vehicle = prepare(vehicle)
     options = resolved(vehicle, options)
     s = robot_spec(vehicle, options, law=law)
@@ -95,12 +107,26 @@ def build_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
 
 def add_scene(s: mujoco.MjSpec, options: MujocoOptions) -> None:
     """The floor (condim 1: every in-plane force comes from the wheel law), its material and a light, after the vehicle."""
-    tex = s.add_texture(name="agv_grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-                        rgb1=[0.85, 0.85, 0.85], rgb2=[0.7, 0.7, 0.7], width=512, height=512)
+    tex = s.add_texture(
+        name="agv_grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.85, 0.85, 0.85],
+        rgb2=[0.7, 0.7, 0.7],
+        width=512,
+        height=512,
+    )
     s.add_material(name="agv_floor", textures=["", tex.name], texrepeat=[2, 2], texuniform=True, reflectance=0.1)
     s.worldbody.add_light(name="agv_sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     s.worldbody.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=1, contype=1, conaffinity=0, material="agv_floor", solref=[options.contact_timeconst_s, 1.0]
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0, 0, 0.05],
+        condim=1,
+        contype=1,
+        conaffinity=0,
+        material="agv_floor",
+        solref=[options.contact_timeconst_s, 1.0],
     )
 
 
@@ -140,11 +166,22 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
     chassis.mass = lay.chassis_mass_kg
     chassis.ipos = list(lay.chassis_com_m)
     chassis.inertia = list(lay.chassis_inertia_kgm2)
-    chassis.add_geom(name="chassis_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=_chassis_half_size(vspec), pos=list(lay.chassis_com_m), default=visual, material="agv_chassis")
+    chassis.add_geom(
+        name="chassis_visual",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=_chassis_half_size(vspec),
+        pos=list(lay.chassis_com_m),
+        default=visual,
+        material="agv_chassis",
+    )
     if lay.sprung_mass_kg > 0:
         sp = chassis.add_body(name="sprung", pos=[0, 0, b.roll_axis_height_m])
         sp.add_joint(
-            name="roll", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0], stiffness=[b.roll_stiffness_Nm_per_rad, 0, 0], damping=[b.roll_damping_Nms_per_rad, 0, 0]
+            name="roll",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[1, 0, 0],
+            stiffness=[b.roll_stiffness_Nm_per_rad, 0, 0],
+            damping=[b.roll_damping_Nms_per_rad, 0, 0],
         )
         sp.explicitinertial = True
         sp.mass = lay.sprung_mass_kg
@@ -153,7 +190,14 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
         izz_s = lay.sprung_yaw_inertia_kgm2
         # MuJoCo's full inertia holds the tensor entry -sum(x z dm) = -I_xz.
         sp.fullinertia = [max(ix, 1e-9), ix + izz_s + 1e-9, izz_s + 1e-9, 0.0, -b.roll_yaw_product_kgm2, 0.0]
-        sp.add_geom(name="sprung_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.15, 0.1, 0.05], pos=[0, 0, b.sprung_cg_above_roll_axis_m], default=visual, material="agv_sprung")
+        sp.add_geom(
+            name="sprung_visual",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.15, 0.1, 0.05],
+            pos=[0, 0, b.sprung_cg_above_roll_axis_m],
+            default=visual,
+            material="agv_sprung",
+        )
 
     for i, u in enumerate(vspec.units):
         _add_unit(s, chassis, u, i, arr, free, options.contact_timeconst_s, visual, collision)
@@ -164,44 +208,6 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
     elif law != "none":
         raise ValueError(f"law = {law!r}: valid choices: plugin, none")
     return s
-
-
-HOME = "home"
-
-
-def add_home(s: mujoco.MjSpec, vspec: VehicleSpec) -> None:
-    """The ``home`` keyframe: the model's reference pose with each free caster at its initial angle (the runs start from it)."""
-    m = s.copy().compile()
-    qpos = m.qpos0.copy()
-    for u in vspec.units:
-        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{u.name}_steer")
-        if j >= 0 and u.kind == "caster":
-            qpos[m.jnt_qposadr[j]] = u.caster.initial_angle_rad
-    s.add_key(name=HOME, qpos=qpos.tolist(), time=0.0)
-
-
-def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
-    """The sensors the trace is made from (position and velocity stage only: they do not depend on the solver).
-
-    ``origin_pos``, ``origin_linvel``, ``origin_angvel`` (the body-frame origin,
-    world axes), ``chassis_quat``; per unit ``<unit>_linvel``, ``<unit>_angvel``,
-    ``<unit>_axis`` (the wheel body's frame: its centre, its spin axle) and
-    ``<unit>_spin`` (the spin joint's rate); ``roll_angle``, ``roll_rate`` at 4 DOF.
-    """
-    T, O = mujoco.mjtSensor, mujoco.mjtObj
-    add = lambda name, typ, objtype, obj: s.add_sensor(name=name, type=typ, objtype=objtype, objname=obj)  # noqa: E731
-    add("origin_pos", T.mjSENS_FRAMEPOS, O.mjOBJ_SITE, "origin")
-    add("chassis_quat", T.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, "chassis")
-    add("origin_linvel", T.mjSENS_FRAMELINVEL, O.mjOBJ_SITE, "origin")
-    add("origin_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_SITE, "origin")
-    for u in vspec.units:
-        add(f"{u.name}_linvel", T.mjSENS_FRAMELINVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")
-        add(f"{u.name}_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")
-        add(f"{u.name}_axis", T.mjSENS_FRAMEYAXIS, O.mjOBJ_XBODY, f"{u.name}_wheel")
-        add(f"{u.name}_spin", T.mjSENS_JOINTVEL, O.mjOBJ_JOINT, f"{u.name}_spin")
-    if roll:
-        add("roll_angle", T.mjSENS_JOINTPOS, O.mjOBJ_JOINT, "roll")
-        add("roll_rate", T.mjSENS_JOINTVEL, O.mjOBJ_JOINT, "roll")
 
 
 def _chassis_half_size(vspec) -> list[float]:
@@ -234,7 +240,14 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bo
         parent.add_site(name=f"{u.name}_A", pos=[0, 0, 0])
         centre = off
         if np.linalg.norm(off) > 1e-6:
-            parent.add_geom(name=f"{u.name}_column", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *off.tolist()], size=[0.008, 0, 0], default=visual, material="agv_column")
+            parent.add_geom(
+                name=f"{u.name}_column",
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                fromto=[0, 0, 0, *off.tolist()],
+                size=[0.008, 0, 0],
+                default=visual,
+                material="agv_column",
+            )
     wheel = parent.add_body(name=f"{u.name}_wheel", pos=list(map(float, centre)))
     wheel.explicitinertial = True
     wheel.mass = ub.wheel_mass_kg if ub.wheel_mass_kg > 0 else NEGLIGIBLE
@@ -247,8 +260,22 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bo
         spin.armature = mot.rotor_inertia_kgm2 * N * N
         spin.damping = [mot.viscous_damping_Nms_per_rad * N * N, 0, 0]
         spin.frictionloss = mot.static_friction_Nm * N
-    wheel.add_geom(name=f"{u.name}_collision", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[R, 0, 0], default=collision, conaffinity=1 if free else 0, solref=[timeconst, 1.0])
-    wheel.add_geom(name=f"{u.name}_visual", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[R, 0.02, 0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], default=visual, material="agv_wheel")
+    wheel.add_geom(
+        name=f"{u.name}_collision",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[R, 0, 0],
+        default=collision,
+        conaffinity=1 if free else 0,
+        solref=[timeconst, 1.0],
+    )
+    wheel.add_geom(
+        name=f"{u.name}_visual",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[R, 0.02, 0],
+        quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0],
+        default=visual,
+        material="agv_wheel",
+    )
     c = np.asarray(centre, dtype=float)
     parent.add_site(name=f"{u.name}_B", pos=c.tolist())
     parent.add_site(name=f"{u.name}_C", pos=(c - np.array([0, 0, R])).tolist())
@@ -276,7 +303,11 @@ def voltage_drive(mspec: mujoco.MjSpec, vspec: VehicleSpec, names) -> None:
         act = mspec.actuator(f"{name}_drive")
         act.gear = [N * mot.torque_constant_Nm_per_A / mot.resistance_ohm, 0, 0, 0, 0, 0]
         j = mspec.joint(f"{name}_spin")
-        j.damping = [(mot.viscous_damping_Nms_per_rad + mot.torque_constant_Nm_per_A * mot.back_emf_Vs_per_rad / mot.resistance_ohm) * N * N, 0, 0]
+        j.damping = [
+            (mot.viscous_damping_Nms_per_rad + mot.torque_constant_Nm_per_A * mot.back_emf_Vs_per_rad / mot.resistance_ohm) * N * N,
+            0,
+            0,
+        ]
 
 
 def compile_model(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions()) -> mujoco.MjModel:

@@ -46,7 +46,9 @@ def _xml(spec: mujoco.MjSpec) -> str:
         return spec.to_xml()
 
 
-def mjcf_files(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, force_law: Literal["plugin", "none"] = "plugin") -> dict[str, str]:
+def mjcf_files(
+    vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(), *, force_law: Literal["plugin", "none"] = "plugin"
+) -> dict[str, str]:
     """``{"<name>.xml": vehicle, "scene.xml": scene}``.
 
     ``force_law = "plugin"`` declares the native wheel-law instance (with

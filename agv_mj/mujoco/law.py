@@ -39,11 +39,10 @@ not registered gets no wheel forces, never twice).
 from __future__ import annotations
 
 import contextlib
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-
-from dataclasses import dataclass
 
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import MujocoOptions
@@ -117,7 +116,9 @@ def dof_chain(m: mujoco.MjModel, body: int) -> np.ndarray:
 
 def _cross(a, b):
     """Row-wise cross product, written out as ``mju_cross`` computes it."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+    return np.stack(
+        [a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,13 +139,24 @@ class LawConstants:
     law: str  # the regularisation
 
     @classmethod
-    def of(cls, vehicle: PreparedVehicle, model: mujoco.MjModel, options: MujocoOptions, wheel_body: np.ndarray, geom: np.ndarray) -> "LawConstants":
+    def of(
+        cls, vehicle: PreparedVehicle, model: mujoco.MjModel, options: MujocoOptions, wheel_body: np.ndarray, geom: np.ndarray
+    ) -> "LawConstants":
         p = law_parameters(vehicle, options)
         R = model.geom_size[geom, 0].copy()
         c_slip = np.array([spin_inertia(model, int(b)) for b in wheel_body]) / (R * R) / p["tau_slip"]
         return cls(
-            n=vehicle.n, R=R, C_alpha=p["cornering"], k_cn=p["k_cn"], k1=p["k1"], k2=p["k2"], F_static=p["fz"],
-            c_slip=c_slip, tau_slip_s=p["tau_slip"], v_eps=vehicle.model.v_eps_mps, law=vehicle.model.regularisation,
+            n=vehicle.n,
+            R=R,
+            C_alpha=p["cornering"],
+            k_cn=p["k_cn"],
+            k1=p["k1"],
+            k2=p["k2"],
+            F_static=p["fz"],
+            c_slip=c_slip,
+            tau_slip_s=p["tau_slip"],
+            v_eps=vehicle.model.v_eps_mps,
+            law=vehicle.model.regularisation,
         )
 
 
@@ -178,7 +190,15 @@ class WheelLaw:
     hold them bit for bit.
     """
 
-    def __init__(self, vehicle: PreparedVehicle, model: mujoco.MjModel, options: MujocoOptions = MujocoOptions(), *, ids: WheelIds | None = None, constants: LawConstants | None = None):
+    def __init__(
+        self,
+        vehicle: PreparedVehicle,
+        model: mujoco.MjModel,
+        options: MujocoOptions = MujocoOptions(),
+        *,
+        ids: WheelIds | None = None,
+        constants: LawConstants | None = None,
+    ):
         vehicle = prepare(vehicle)
         self.model, self.load = model, options.load
         ids = ids or WheelIds.of(vehicle, model)
@@ -240,7 +260,9 @@ class WheelLaw:
         for i in range(self.n):
             ch = self.chains[i]
             cd = d.cdof[ch]
-            d.qfrc_passive[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2])
+            d.qfrc_passive[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (
+                cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2]
+            )
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""

@@ -52,7 +52,17 @@ def registered() -> bool:
     b.add_geom(size=[0.1, 0, 0])
     s.activate_plugin(PLUGIN_NAME)
     p = s.add_plugin(name="probe", plugin_name=PLUGIN_NAME, active=True)
-    p.config = {"cornering": "0", "k_cn": "0", "k1": "0", "k2": "0", "tau_slip": "1", "fz": "0", "load": "prescribed", "v_eps": "0.05", "regularisation": "compact"}  # one wheel
+    p.config = {
+        "cornering": "0",
+        "k_cn": "0",
+        "k1": "0",
+        "k2": "0",
+        "tau_slip": "1",
+        "fz": "0",
+        "load": "prescribed",
+        "v_eps": "0.05",
+        "regularisation": "compact",
+    }  # one wheel
     b.plugin.name = "probe"
     b.plugin.active = True
     try:
@@ -86,7 +96,10 @@ def load() -> Path | None:
         )
     want = built_for(path)
     if want is not None and want != mujoco.__version__:
-        raise EngineError(f"{path} was built for mujoco {want}, but mujoco {mujoco.__version__} is installed: install mujoco=={want}, or reinstall agv-mj to rebuild it")
+        raise EngineError(
+            f"{path} was built for mujoco {want}, but mujoco {mujoco.__version__} is installed: install "
+            f"mujoco=={want}, or reinstall agv-mj to rebuild it"
+        )
     mujoco.mj_loadPluginLibrary(str(path))
     _loaded = path
     return path

@@ -2,7 +2,7 @@
 
 Both paths step at the nominal times ``t_k = k dt`` with the controls of those
 times and take the trace from the model's sensors at the output times
-(:mod:`agv_mj.mujoco.build`, ``add_sensors``), so they give the same trace bit
+(:mod:`agv_mj.mujoco.sensors`, ``add_sensors``), so they give the same trace bit
 for bit (a test holds them to it):
 
 * :func:`run_compiled` (the native plugin): every control of the run is one
@@ -20,12 +20,11 @@ stops the run with an error that names the time and the quantity.
 from __future__ import annotations
 
 import contextlib
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 from mujoco import rollout
-
-from dataclasses import dataclass
 
 from agv_mj.errors import EngineError
 from agv_mj.formats.trace import Trace
@@ -34,7 +33,10 @@ from agv_mj.vehicle import wheel_law
 
 # MuJoCo's warnings that make a run meaningless, and what to do about each.
 WARNINGS = {
-    mujoco.mjtWarning.mjWARN_BADQACC: ("a non-finite acceleration", "the model went unstable: shorten timestep_s, or check the vehicle's stiffness, masses and servo gains"),
+    mujoco.mjtWarning.mjWARN_BADQACC: (
+        "a non-finite acceleration",
+        "the model went unstable: shorten timestep_s, or check the vehicle's stiffness, masses and servo gains",
+    ),
     mujoco.mjtWarning.mjWARN_BADQVEL: ("a non-finite or huge velocity", "shorten timestep_s, or check the vehicle's stiffness and masses"),
     mujoco.mjtWarning.mjWARN_BADQPOS: ("a non-finite or huge position", "shorten timestep_s, or check the inputs"),
     mujoco.mjtWarning.mjWARN_BADCTRL: ("a non-finite control", "check the inputs (a signal gives NaN or inf)"),
@@ -83,7 +85,9 @@ class Sampling:
 
 @dataclass(frozen=True, kw_only=True)
 class Readout:
-    """What the trace of a compiled model is made of: sensor columns, the law's constants, where the loads are, how currents follow from controls."""
+    """What the trace of a compiled model is made of: sensor columns, the law's constants, where the loads are, how currents follow from
+    controls.
+    """
 
     names: tuple
     sensor_columns: dict  # sensor name -> slice of sensordata
@@ -134,14 +138,18 @@ def check_warnings(d: mujoco.MjData, t: float) -> None:
     for w, (what, fix) in WARNINGS.items():
         info = d.warning[int(w)]
         if info.number:
-            raise EngineError(f"MuJoCo stopped the run before t = {t:.4g} s: {what} (warning {w.name}, {info.number} times, index {info.lastinfo}); {fix}")
+            raise EngineError(
+                f"MuJoCo stopped the run before t = {t:.4g} s: {what} (warning {w.name}, {info.number} times, index {info.lastinfo}); {fix}"
+            )
 
 
 def _unwrapped(a: np.ndarray) -> np.ndarray:
     return np.unwrap(a, axis=0)
 
 
-def trace_from_sensors(readout: Readout, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray, states: dict | None = None) -> Trace:
+def trace_from_sensors(
+    readout: Readout, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray, states: dict | None = None
+) -> Trace:
     """The trace from the sensor rows ``sens`` (``(k, nsensordata)``), controls ``(k, nu)`` and loads ``(k, n)`` at the output times ``t``.
 
     The force columns are the law's (:mod:`agv_mj.vehicle.wheel_law`) at the
@@ -160,8 +168,14 @@ def trace_from_sensors(readout: Readout, sens: np.ndarray, ctrl: np.ndarray, F_z
         p = g("roll_rate")[:, 0]
     cy, sy = np.cos(yaw), np.sin(yaw)
     body = {
-        "X_m": pos[:, 0], "Y_m": pos[:, 1], "yaw_rad": yaw, "roll_rad": roll,
-        "u_mps": cy * lin[:, 0] + sy * lin[:, 1], "v_mps": -sy * lin[:, 0] + cy * lin[:, 1], "p_radps": p, "r_radps": ang[:, 2],
+        "X_m": pos[:, 0],
+        "Y_m": pos[:, 1],
+        "yaw_rad": yaw,
+        "roll_rad": roll,
+        "u_mps": cy * lin[:, 0] + sy * lin[:, 1],
+        "v_mps": -sy * lin[:, 0] + cy * lin[:, 1],
+        "p_radps": p,
+        "r_radps": ang[:, 2],
     }
     names = list(readout.names)
     axis = np.stack([g(f"{u}_axis") for u in names], axis=1)  # (k, n, 3)
@@ -180,8 +194,13 @@ def trace_from_sensors(readout: Readout, sens: np.ndarray, ctrl: np.ndarray, F_z
     F_lat = wheel_law.lateral_force(alpha, c.C_alpha) + wheel_law.coulomb_side_force(v_lat, F_z, c.k_cn, eps, law)
     heading = np.arctan2(hy, hx) - yaw[:, None]
     per = {
-        "slip_rad": alpha, "F_lat_N": F_lat, "F_long_N": -c.c_slip * (hx * vCx + hy * vCy), "F_z_N": F_z, "omega_radps": spin,
-        "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))), "current_A": readout.currents(ctrl, spin),
+        "slip_rad": alpha,
+        "F_lat_N": F_lat,
+        "F_long_N": -c.c_slip * (hx * vCx + hy * vCy),
+        "F_z_N": F_z,
+        "omega_radps": spin,
+        "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))),
+        "current_A": readout.currents(ctrl, spin),
     }
     body["yaw_rad"] = _unwrapped(body["yaw_rad"])
     return Trace.from_arrays(t, body, per, names, "mujoco", readout.meta, states)
@@ -219,7 +238,9 @@ def _chunks(controls: Controls, K: int) -> list[tuple[int, int]]:
     return bounds
 
 
-def run_compiled(m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampling: Sampling, readout: Readout, forks, *, progress=None) -> Trace:
+def run_compiled(
+    m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampling: Sampling, readout: Readout, forks, *, progress=None
+) -> Trace:
     """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring).
 
     ``d`` is the initial data. A chunk runs from one change of an ideal
@@ -248,8 +269,18 @@ def run_compiled(m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampli
             forks.set(m, ideal[k0])
             st, sd = st_buf[:, : k1 - k0], sd_buf[:, : k1 - k0]
             # Shapes are exact here, so the wrapper's checks are skipped: they cost more than a short chunk.
-            pool.rollout([m], [d], state[None].copy(), ctrl[None, k0:k1], skip_checks=True, nstep=k1 - k0, control_spec=spec_ctrl,
-                         initial_warmstart=d.qacc_warmstart[None].copy(), state=st, sensordata=sd)
+            pool.rollout(
+                [m],
+                [d],
+                state[None].copy(),
+                ctrl[None, k0:k1],
+                skip_checks=True,
+                nstep=k1 - k0,
+                control_spec=spec_ctrl,
+                initial_warmstart=d.qacc_warmstart[None].copy(),
+                state=st,
+                sensordata=sd,
+            )
             check_warnings(d, k1 * dt)
             _keep_chunk(out, readout, st[0], sd[0], state, k0, k1, per_out, m.nq)
             state = st[0, -1].copy()  # the buffer is reused by the next chunk
@@ -269,8 +300,12 @@ def run_compiled(m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampli
     return out.finish(m, controls, sampling, readout)
 
 
-def _keep_chunk(out: _Samples, readout: Readout, st: np.ndarray, sd: np.ndarray, state: np.ndarray, k0: int, k1: int, per_out: int, nq: int) -> None:
-    """Keep a chunk's output steps: their sensors, and the loads and configuration of the states before them (``state``: the chunk's start)."""
+def _keep_chunk(
+    out: _Samples, readout: Readout, st: np.ndarray, sd: np.ndarray, state: np.ndarray, k0: int, k1: int, per_out: int, nq: int
+) -> None:
+    """Keep a chunk's output steps: their sensors, and the loads and configuration of the states before them (``state``: the chunk's
+    start).
+    """
     first = -(-k0 // per_out) * per_out
     ks = np.arange(first, k1, per_out)
     if len(ks):
@@ -281,7 +316,17 @@ def _keep_chunk(out: _Samples, readout: Readout, st: np.ndarray, sd: np.ndarray,
         out.qpos[ks // per_out] = rows[:, 1 : 1 + nq]
 
 
-def run_reference(m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampling: Sampling, readout: Readout, forks, *, law: WheelLaw | None = None, progress=None) -> Trace:
+def run_reference(
+    m: mujoco.MjModel,
+    d: mujoco.MjData,
+    controls: Controls,
+    sampling: Sampling,
+    readout: Readout,
+    forks,
+    *,
+    law: WheelLaw | None = None,
+    progress=None,
+) -> Trace:
     """One ``mj_step`` at a time from Python (the reference path; the Python ``law`` runs only here, else the plugin)."""
     dt, per_out, n_out = sampling.dt, sampling.per_out, sampling.n_out
     ctrl, ideal = controls.ctrl, controls.ideal

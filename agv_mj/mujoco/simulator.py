@@ -20,9 +20,10 @@ from agv_mj.formats.options import MujocoOptions, run_problems
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.trace import Trace
 from agv_mj.formats.validate import revalidate
-from agv_mj.mujoco.build import HOME, LAW_INSTANCE, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
+from agv_mj.mujoco.build import LAW_INSTANCE, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
 from agv_mj.mujoco.law import LawConstants, WheelIds, WheelLaw, installed
 from agv_mj.mujoco.runner import Controls, Readout, Sampling, captured_warnings, check_warnings, run_compiled, run_reference
+from agv_mj.mujoco.sensors import HOME
 from agv_mj.vehicle import stability
 from agv_mj.vehicle.load import run_inputs
 from agv_mj.vehicle.mass import wheel_offset_3d
@@ -90,21 +91,34 @@ class Simulator:
         self.steer_act = {u.name: act(f"{u.name}_steer") for i, u in enumerate(vspec.units) if u.steered and arr.has_state[i]}
         self.forks = IdealForks(m, vehicle)
         jnt = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, s)  # noqa: E731
-        self.swivel_qpos = {u.name: m.jnt_qposadr[jnt(f"{u.name}_steer")] for i, u in enumerate(vspec.units) if u.kind == "caster" and arr.has_state[i]}
+        self.swivel_qpos = {
+            u.name: m.jnt_qposadr[jnt(f"{u.name}_steer")] for i, u in enumerate(vspec.units) if u.kind == "caster" and arr.has_state[i]
+        }
         self.voltage_units = tuple(voltage_units)
         self.home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, HOME)
         full = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self.readout = Readout(
             names=tuple(vehicle.names),
-            sensor_columns={mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, k): slice(m.sensor_adr[k], m.sensor_adr[k] + m.sensor_dim[k]) for k in range(m.nsensor)},
+            sensor_columns={
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, k): slice(m.sensor_adr[k], m.sensor_adr[k] + m.sensor_dim[k])
+                for k in range(m.nsensor)
+            },
             constants=constants,
             plugin_state=plugin_state,
             plugin_offset=mujoco.mj_stateSize(m, full & (int(mujoco.mjtState.mjSTATE_PLUGIN) - 1)),
             drive_column=np.array([self.drive_act.get(u.name, -1) for u in vspec.units], dtype=int),
             voltage_driven=np.array([u.name in self.voltage_units for u in vspec.units]),
-            back_emf=np.array([u.motor.back_emf_Vs_per_rad * u.motor.gear_ratio if u.name in self.voltage_units else 0.0 for u in vspec.units]),
+            back_emf=np.array(
+                [u.motor.back_emf_Vs_per_rad * u.motor.gear_ratio if u.name in self.voltage_units else 0.0 for u in vspec.units]
+            ),
             resistance=np.array([u.motor.resistance_ohm if u.name in self.voltage_units else 1.0 for u in vspec.units]),
-            meta={"dt_s": options.timestep_s, "tau_slip_s": constants.tau_slip_s, "base": options.base, "load": options.load, "force_law": options.force_law},
+            meta={
+                "dt_s": options.timestep_s,
+                "tau_slip_s": constants.tau_slip_s,
+                "base": options.base,
+                "load": options.load,
+                "force_law": options.force_law,
+            },
         )
 
     @property
@@ -183,7 +197,15 @@ class Simulator:
             return run_reference(self.model, d, controls, sampling, self.readout, self.forks, law=self.law, progress=progress)
 
 
-def simulate(vehicle, schedule: Schedule | None = None, *, duration_s: float | None = None, options: MujocoOptions = MujocoOptions(), output_dt_s: float = 0.01, progress=None) -> Trace:
+def simulate(
+    vehicle,
+    schedule: Schedule | None = None,
+    *,
+    duration_s: float | None = None,
+    options: MujocoOptions = MujocoOptions(),
+    output_dt_s: float = 0.01,
+    progress=None,
+) -> Trace:
     """Run a prepared vehicle in MuJoCo from rest; the same trace schema as :func:`agv_mj.analytic.run.simulate`."""
     vehicle = prepare(vehicle)
     schedule, duration_s = run_inputs(vehicle.spec, schedule, duration_s)

@@ -399,11 +399,10 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     const mjtNum v_lat = n[0] * vB[0] + n[1] * vB[1];
     const mjtNum v_slip = h[0] * vC[0] + h[1] * vC[1];
     const mjtNum speed = sqrt(vB[0] * vB[0] + vB[1] * vB[1]);
-    // A wheel has a cornering stiffness or Coulomb side friction (a caster), rarely both:
-    // skip the term that is 0 (the same force, up to the sign of a zero).
-    mjtNum F_lat = 0;
-    if (wh->cornering != 0) F_lat = -wh->cornering * agv_slip_angle(v_long, v_lat, eps, c->law);
-    if (wh->k_cn != 0) F_lat += -wh->k_cn * Fz * agv_sat(v_lat, eps, c->law);
+    // The shared side-force law; a wheel without cornering stiffness (a Coulomb caster) skips
+    // its slip angle, whose term is then 0 (the same force, up to the sign of a zero).
+    const mjtNum alpha = wh->cornering != 0 ? agv_slip_angle(v_long, v_lat, eps, c->law) : 0.0;
+    const mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, eps, c->law);
     const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
     const mjtNum F_slip = -wh->c_slip * v_slip;
     mjtNum force[3], torque[3];

@@ -56,7 +56,17 @@ def ray_init(address: str | None, workers: int, temp_dir: str | None = None):
     return ray
 
 
-def run_ray(path: str, sha: str, tasks: dict, engines, workers: int, done, address: str | None = None, task_fn=timed_task, max_in_flight: int | None = None) -> None:
+def run_ray(
+    path: str,
+    sha: str,
+    tasks: dict,
+    engines,
+    workers: int,
+    done,
+    address: str | None = None,
+    task_fn=timed_task,
+    max_in_flight: int | None = None,
+) -> None:
     """Tasks as Ray remote calls, at most ``max_in_flight`` at once (default: all); rows handed over as they finish."""
     ray = ray_init(address, workers)
     remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES, retry_exceptions=False)(task_fn)

@@ -21,8 +21,25 @@ class SweepRun:
     table: object = None
 
 
-def run_sweep(design: Design, output, *, backend: str = "local", workers: int = 2, address: str | None = None, resume: bool = False, engines=ENGINES, progress=None, task_fn=None) -> SweepRun:
-    manifest = {"sweep_sha256": design.sha256, "sweep": str(design.path), "variants": design.n, "chunk": design.chunk, "engines": list(engines)}
+def run_sweep(
+    design: Design,
+    output,
+    *,
+    backend: str = "local",
+    workers: int = 2,
+    address: str | None = None,
+    resume: bool = False,
+    engines=ENGINES,
+    progress=None,
+    task_fn=None,
+) -> SweepRun:
+    manifest = {
+        "sweep_sha256": design.sha256,
+        "sweep": str(design.path),
+        "variants": design.n,
+        "chunk": design.chunk,
+        "engines": list(engines),
+    }
     store = ResultStore(output, manifest, resume)
     all_tasks = dict(enumerate(design.tasks()))
     finished = store.done() if resume else set()

@@ -35,11 +35,31 @@ class ResultStore:
         mf = self.parts / "manifest.json"
         if self.parts.exists():
             if not resume:
-                raise SpecError([Problem("command line", "-o", str(self.output), f"{self.parts} holds a stopped sweep's results", hint="continue it with --resume, or remove that folder")])
+                raise SpecError(
+                    [
+                        Problem(
+                            "command line",
+                            "-o",
+                            str(self.output),
+                            f"{self.parts} holds a stopped sweep's results",
+                            hint="continue it with --resume, or remove that folder",
+                        )
+                    ]
+                )
             old = json.loads(mf.read_text()) if mf.exists() else {}
             if old != manifest:
                 diff = sorted(k for k in set(old) | set(manifest) if old.get(k) != manifest.get(k))
-                raise SpecError([Problem("command line", "--resume", str(self.parts), f"the stopped sweep differs from this one in {', '.join(diff)}: it cannot be continued", hint="remove that folder to start again")])
+                raise SpecError(
+                    [
+                        Problem(
+                            "command line",
+                            "--resume",
+                            str(self.parts),
+                            f"the stopped sweep differs from this one in {', '.join(diff)}: it cannot be continued",
+                            hint="remove that folder to start again",
+                        )
+                    ]
+                )
         else:
             self.parts.mkdir()
             atomic_write(mf, lambda tmp: tmp.write_text(json.dumps(manifest, indent=1, sort_keys=True)))
@@ -54,10 +74,6 @@ class ResultStore:
         pa, pq = _pa()
         table = pa.Table.from_pylist(rows)
         atomic_write(self.part(task), lambda tmp: pq.write_table(table, tmp))
-
-    def rows_written(self) -> int:
-        _, pq = _pa()
-        return sum(pq.read_metadata(p).num_rows for p in self.parts.glob("task_*.parquet"))
 
     def finish(self):
         """Join the parts into the output (sorted), then remove the parts folder. Returns the table."""

@@ -101,7 +101,11 @@ def _key_problems(file: str, sf: SweepFile) -> list[Problem]:
                     out.append(Problem(file, f"{table}.{k}", None, "an option key is options.<group>.<key>", choices=tuple(OPTION_GROUPS)))
                 elif parts[2] not in OPTION_GROUPS[parts[1]].__dataclass_fields__:
                     names = sorted(OPTION_GROUPS[parts[1]].__dataclass_fields__)
-                    out.append(Problem(file, f"{table}.{k}", None, f"is no {parts[1]} option", choices=tuple(names), hint=did_you_mean(parts[2], names)))
+                    out.append(
+                        Problem(
+                            file, f"{table}.{k}", None, f"is no {parts[1]} option", choices=tuple(names), hint=did_you_mean(parts[2], names)
+                        )
+                    )
     return out
 
 
@@ -144,7 +148,9 @@ def load_design(path: str | Path) -> Design:
             try:
                 d.build({k: _py(v)})
             except SpecError as e:
-                problems += [replace(p, file=file, path=f"{_table(sf, k)}.{k}", value=_py(v)) if p.file != file else p for p in e.problems[:1]]
+                problems += [
+                    replace(p, file=file, path=f"{_table(sf, k)}.{k}", value=_py(v)) if p.file != file else p for p in e.problems[:1]
+                ]
                 break
     if problems:
         raise SpecError(problems)
@@ -229,7 +235,9 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
 
 
 def timed_task(design_path: str, sha256: str, start: int, stop: int, engines=ENGINES) -> tuple[list[dict], float]:
-    """:func:`run_task` from the sweep file's path (for workers), and its compute time; the file must still be the one the sweep started with."""
+    """:func:`run_task` from the sweep file's path (for workers), and its compute time; the file must still be the one the sweep started
+    with.
+    """
     t0 = time.perf_counter()
     design = _design(design_path)
     if design.sha256 != sha256:

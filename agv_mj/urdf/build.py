@@ -16,16 +16,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from agv_mj.errors import Problem, SpecError
-from agv_mj.formats.declare import to_doc
 import numpy as np
 
-from agv_mj.formats.validate import did_you_mean, parse
+from agv_mj.errors import Problem, SpecError
+from agv_mj.formats.declare import to_doc
 from agv_mj.formats.files import read_toml, toml_text
 from agv_mj.formats.overlay import Overlay
+from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.urdf import detect
-from agv_mj.urdf.mass import MassProperties
 from agv_mj.urdf.frame import vehicle_frame
+from agv_mj.urdf.mass import MassProperties
 from agv_mj.urdf.parse import read_robot
 from agv_mj.urdf.selfcheck import self_check
 from agv_mj.urdf.units import UnitBuilder
@@ -67,23 +67,47 @@ def check_overlay_applies(robot, ov: Overlay, overlay_file: str, fixed, groups, 
     problems = []
     for name, o in ov.units.items():
         if name not in joints:
-            problems.append(Problem(overlay_file, f"units.{name}", None, "names no joint of this URDF", hint=did_you_mean(name, sorted(joints))))
+            problems.append(
+                Problem(overlay_file, f"units.{name}", None, "names no joint of this URDF", hint=did_you_mean(name, sorted(joints)))
+            )
             continue
         if name not in role:
-            problems.append(Problem(overlay_file, f"units.{name}", None, f"names a {joints[name].type} joint that makes no unit (no wheel, steering joint or ground support)", hint="a wheel on a fixed joint: wheel = true"))
+            problems.append(
+                Problem(
+                    overlay_file,
+                    f"units.{name}",
+                    None,
+                    f"names a {joints[name].type} joint that makes no unit (no wheel, steering joint or ground support)",
+                    hint="a wheel on a fixed joint: wheel = true",
+                )
+            )
             continue
         r, steer = role[name]
         for f in fields(o):
             v = getattr(o, f.name)
             if v is None or f.name in APPLIES[r]:
                 continue
-            hint = f"the unit is made from the steering joint {steer!r}: set it there" if steer else "applies to " + ", ".join(k for k, keys in APPLIES.items() if f.name in keys)
-            problems.append(Problem(overlay_file, f"units.{name}.{f.name}", to_doc(v) if hasattr(v, "__dataclass_fields__") else v, f"does not apply to {name!r}, a {r}", hint=hint))
+            hint = (
+                f"the unit is made from the steering joint {steer!r}: set it there"
+                if steer
+                else "applies to " + ", ".join(k for k, keys in APPLIES.items() if f.name in keys)
+            )
+            problems.append(
+                Problem(
+                    overlay_file,
+                    f"units.{name}.{f.name}",
+                    to_doc(v) if hasattr(v, "__dataclass_fields__") else v,
+                    f"does not apply to {name!r}, a {r}",
+                    hint=hint,
+                )
+            )
     if problems:
         raise SpecError(problems)
 
 
-def import_urdf(path: str | Path, overlay: str | Path | None = None, xacro_args: dict | None = None, package_paths: dict | None = None) -> Imported:
+def import_urdf(
+    path: str | Path, overlay: str | Path | None = None, xacro_args: dict | None = None, package_paths: dict | None = None
+) -> Imported:
     """Read ``path`` (xacro expanded) and build the vehicle document; the self-check runs on its TOML text. Raises :class:`SpecError`."""
     path = Path(path)
     file = str(path)
@@ -103,7 +127,11 @@ def import_urdf(path: str | Path, overlay: str | Path | None = None, xacro_args:
     frame, frame_notes = vehicle_frame([w["axis"] for w in fixed], mass.cg, ground)
 
     b = UnitBuilder(robot, mass, ov, frame, len(fixed) + len(groups) + len(supports))
-    assumptions = (["expanded with xacro" + (f" ({', '.join(f'{k}:={v}' for k, v in xacro_args.items())})" if xacro_args else "")] if robot.expanded else [])
+    assumptions = (
+        ["expanded with xacro" + (f" ({', '.join(f'{k}:={v}' for k, v in xacro_args.items())})" if xacro_args else "")]
+        if robot.expanded
+        else []
+    )
     assumptions += frame_notes + [w["note"] for w in wheels if w["note"]] + b.assumptions
     b.assumptions = assumptions
     units = [b.fixed_wheel(w) for w in fixed]
@@ -114,14 +142,21 @@ def import_urdf(path: str | Path, overlay: str | Path | None = None, xacro_args:
     assumptions.append(f"motor data {b.motor} for every driven unit (URDF has none)")
     height = float(cg[2] - ground)
     assumptions.append(
-        f"mass {mass.total_kg:.4g} kg, mass centre ({cg[0]:.4g}, {cg[1]:.4g}) m in the root frame at height {height:.4g} m, yaw inertia {mass.yaw_inertia_kgm2:.4g} kg m^2, "
-        f"all from the links' inertials; ground at z = {ground:.4g} m of the root frame (wheel centre minus radius); unit positions are relative to the mass centre"
+        f"mass {mass.total_kg:.4g} kg, mass centre ({cg[0]:.4g}, {cg[1]:.4g}) m in the root frame at height "
+        f"{height:.4g} m, yaw inertia {mass.yaw_inertia_kgm2:.4g} kg m^2, "
+        f"all from the links' inertials; ground at z = {ground:.4g} m of the root frame (wheel centre minus radius); "
+        f"unit positions are relative to the mass centre"
     )
     if height < 0:
-        assumptions.append(f"the links' mass centre is {-height:.4g} m below the ground (placeholder or misplaced inertials): cg height taken as 0")
+        assumptions.append(
+            f"the links' mass centre is {-height:.4g} m below the ground (placeholder or misplaced inertials): cg height taken as 0"
+        )
     assumptions += mass.placeholders(max(float(np.hypot(*frame.point(w["centre"])[:2])) for w in wheels))
     if ov.load is None:
-        assumptions.append('load model "equal": every unit carries W/n (URDF has no load data; [load] model = "static" in the overlay for the rigid-body statics)')
+        assumptions.append(
+            'load model "equal": every unit carries W/n (URDF has no load data; [load] model = "static" in the '
+            "overlay for the rigid-body statics)"
+        )
     unit_mass = sum(x["mass_kg"] for x in units)
     total = mass.total_kg if mass.total_kg > unit_mass else unit_mass * 1.1
     if total != mass.total_kg:

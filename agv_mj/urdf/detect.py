@@ -31,14 +31,27 @@ def refuse_holonomic(robot: Robot, accept_plugin: bool) -> None:
     file = robot.file
     rollers = [j.name for j in robot.joints if re.search(r"roller", j.name, re.I)]
     if len(rollers) >= 3:
-        raise SpecError([Problem(file, "joints", None, f"has {len(rollers)} roller joints (e.g. {rollers[0]!r}): omni/mecanum wheels are not supported by the thesis's model (only fixed, steered and caster wheels)")])
+        raise SpecError(
+            [
+                Problem(
+                    file,
+                    "joints",
+                    None,
+                    f"has {len(rollers)} roller joints (e.g. {rollers[0]!r}): omni/mecanum wheels are not supported "
+                    f"by the thesis's model (only fixed, steered and caster wheels)",
+                )
+            ]
+        )
     holo = [p for p in robot.plugins if any(h in p.lower() for h in HOLONOMIC_PLUGINS)]
     if holo and not accept_plugin:
         raise SpecError(
             [
                 Problem(
-                    file, "gazebo plugin", holo[0],
-                    "moves the base holonomically (x, y and yaw freely), which wheels without rollers cannot: this looks like a mecanum/omni base "
+                    file,
+                    "gazebo plugin",
+                    holo[0],
+                    "moves the base holonomically (x, y and yaw freely), which wheels without rollers cannot: this "
+                    "looks like a mecanum/omni base "
                     "whose rollers are not in the URDF joints; such wheels are not supported",
                     hint="if the wheels really are conventional, set accept_holonomic_plugin = true in the overlay",
                 )
@@ -64,10 +77,24 @@ def find_wheels(robot: Robot, overrides, overlay_file: str) -> list[dict]:
         if j.type == "fixed" and declared:
             a_link = _fixed_wheel_axis(robot, j)
             if a_link is None:
-                problems.append(Problem(overlay_file, f"units.{j.name}.wheel", True, f"declares a wheel, but the link {j.child!r} has no cylinder collision to give its axis"))
+                problems.append(
+                    Problem(
+                        overlay_file,
+                        f"units.{j.name}.wheel",
+                        True,
+                        f"declares a wheel, but the link {j.child!r} has no cylinder collision to give its axis",
+                    )
+                )
                 continue
         elif declared:
-            problems.append(Problem(overlay_file, f"units.{j.name}.wheel", True, f"does not apply: wheel = true declares a wheel on a fixed joint; {j.name!r} is a {j.type} joint"))
+            problems.append(
+                Problem(
+                    overlay_file,
+                    f"units.{j.name}.wheel",
+                    True,
+                    f"does not apply: wheel = true declares a wheel on a fixed joint; {j.name!r} is a {j.type} joint",
+                )
+            )
             continue
         elif not robot.is_spin(j):
             continue
@@ -77,7 +104,9 @@ def find_wheels(robot: Robot, overrides, overlay_file: str) -> list[dict]:
         a = Tc[:3, :3] @ a_link
         if abs(a[2]) > VERTICAL_TOL:
             if declared:
-                problems.append(Problem(overlay_file, f"units.{j.name}.wheel", True, f"the cylinder of {j.child!r} has a vertical axis: not a wheel"))
+                problems.append(
+                    Problem(overlay_file, f"units.{j.name}.wheel", True, f"the cylinder of {j.child!r} has a vertical axis: not a wheel")
+                )
             continue
         link = robot.link(j.child)
         prim = collision_primitive(link, a_link)
@@ -87,7 +116,14 @@ def find_wheels(robot: Robot, overrides, overlay_file: str) -> list[dict]:
                 continue  # a roll joint of an arm, not a wheel
             if radius_ovr is None:
                 problems.append(
-                    Problem(robot.file, f"joint {j.name!r}", None, f"looks like a wheel but its link {j.child!r} has no cylinder or sphere collision (mesh only): its radius is unknown", hint=f"give it in the overlay: [units.{j.name}] radius_m = ...")
+                    Problem(
+                        robot.file,
+                        f"joint {j.name!r}",
+                        None,
+                        f"looks like a wheel but its link {j.child!r} has no cylinder or sphere collision (mesh "
+                        f"only): its radius is unknown",
+                        hint=f"give it in the overlay: [units.{j.name}] radius_m = ...",
+                    )
                 )
                 continue
             centre, radius, note = Tc[:3, 3], float(radius_ovr), f"{j.name}: radius {radius_ovr} m from the overlay (mesh-only wheel)"
@@ -97,22 +133,50 @@ def find_wheels(robot: Robot, overrides, overlay_file: str) -> list[dict]:
             if radius_ovr is not None:
                 note = f"{j.name}: radius {radius_ovr} m from the overlay (the URDF's collision says {prim[1]:.4g} m)"
         if declared:
-            note = (note + "; " if note else "") + f"{j.name}: a wheel on a fixed joint (declared in the overlay), spinning about its cylinder's axis"
-        wheels.append(dict(joint=j, name=j.name, centre=centre, radius=radius, axis=a / np.linalg.norm(a), link=j.child, note=note, radius_from_overlay=radius_ovr is not None))
+            note = (
+                note + "; " if note else ""
+            ) + f"{j.name}: a wheel on a fixed joint (declared in the overlay), spinning about its cylinder's axis"
+        wheels.append(
+            dict(
+                joint=j,
+                name=j.name,
+                centre=centre,
+                radius=radius,
+                axis=a / np.linalg.norm(a),
+                link=j.child,
+                note=note,
+                radius_from_overlay=radius_ovr is not None,
+            )
+        )
     if problems:
         raise SpecError(problems)
     if not wheels:
         named = [f"{j.name!r} ({j.type})" for j in robot.joints if "wheel" in (j.name + j.child).lower()]
         hint = (
-            f"joints named like wheels: {', '.join(named[:6])}{' ...' if len(named) > 6 else ''}; a wheel on a fixed joint is declared in the overlay: [units.<joint>] wheel = true"
-            if named else "a wheel on a fixed joint is declared in the overlay: [units.<joint>] wheel = true"
+            f"joints named like wheels: {', '.join(named[:6])}{' ...' if len(named) > 6 else ''}; a wheel on a fixed "
+            f"joint is declared in the overlay: [units.<joint>] wheel = true"
+            if named
+            else "a wheel on a fixed joint is declared in the overlay: [units.<joint>] wheel = true"
         )
-        raise SpecError([Problem(robot.file, "joints", None, "has no wheel: no continuous joint with a horizontal axis carries a cylinder or sphere collision", hint=hint)])
+        raise SpecError(
+            [
+                Problem(
+                    robot.file,
+                    "joints",
+                    None,
+                    "has no wheel: no continuous joint with a horizontal axis carries a cylinder or sphere collision",
+                    hint=hint,
+                )
+            ]
+        )
     return wheels
 
 
 def rigid_joints(robot: Robot, wheels, groups) -> list[str]:
-    """Movable joints between the root and a wheel that are neither its spin nor its steering joint (suspension, rockers): taken as rigid."""
+    """Movable joints between the root and a wheel that are neither its spin nor its steering joint.
+
+    Suspension, rockers: taken as rigid.
+    """
     by_child = robot.joint_of_child()
     steering = {sj.name for members in groups.values() for sj, _ in members}
     out = {}
@@ -123,14 +187,26 @@ def rigid_joints(robot: Robot, wheels, groups) -> list[str]:
             if jj.type != "fixed" and jj.name not in steering:
                 out.setdefault(jj.name, (jj.type, []))[1].append(w["name"])
             ln = jj.parent
-    return [f"joint {name!r} ({t}) above {', '.join(ws)}: taken as rigid at its zero position (suspension or rocker; the model has none)" for name, (t, ws) in out.items()]
+    return [
+        f"joint {name!r} ({t}) above {', '.join(ws)}: taken as rigid at its zero position (suspension or rocker; the model has none)"
+        for name, (t, ws) in out.items()
+    ]
 
 
 def ground_height(robot: Robot, wheels) -> float:
     """Wheel centre minus radius, the same for every wheel (else refused)."""
     grounds = np.array([w["centre"][2] - w["radius"] for w in wheels])
     if np.ptp(grounds) > 0.01:
-        raise SpecError([Problem(robot.file, "wheels", [round(float(g), 4) for g in grounds], "do not stand on one ground plane (centre height minus radius differs by more than 1 cm)")])
+        raise SpecError(
+            [
+                Problem(
+                    robot.file,
+                    "wheels",
+                    [round(float(g), 4) for g in grounds],
+                    "do not stand on one ground plane (centre height minus radius differs by more than 1 cm)",
+                )
+            ]
+        )
     return float(grounds.mean())
 
 
@@ -163,7 +239,16 @@ def group_by_steering(robot: Robot, wheels) -> tuple[list[dict], dict[str, list]
         for w in fixed[1:]:
             ang = math.acos(min(1.0, abs(float(np.dot(a0, w["axis"])))))
             if ang > 0.2:
-                raise SpecError([Problem(robot.file, f"joint {w['name']!r}", round(ang, 3), "wheel axes are not parallel (an omni layout): omni wheels are not supported")])
+                raise SpecError(
+                    [
+                        Problem(
+                            robot.file,
+                            f"joint {w['name']!r}",
+                            round(ang, 3),
+                            "wheel axes are not parallel (an omni layout): omni wheels are not supported",
+                        )
+                    ]
+                )
     return fixed, groups
 
 

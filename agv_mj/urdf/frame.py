@@ -61,5 +61,8 @@ def vehicle_frame(fixed_axes, cg, ground: float) -> tuple[VehicleFrame, list[str
         what = "rounding in the URDF (such as 1.57 for pi/2)" if abs(yaw) < SNAP_RAD else "the root link's x is not the rolling direction"
         notes.append(f"vehicle x along the common normal of the fixed wheels' axles, {yaw * 1e3:.4g} mrad from the root link's x ({what})")
     if spread > 1e-9:
-        notes.append(f"fixed wheels' axles taken as parallel to their mean, the largest deviation {spread * 1e3:.3g} mrad" + (" (rounding)" if spread < SNAP_RAD else ""))
+        notes.append(
+            f"fixed wheels' axles taken as parallel to their mean, the largest deviation {spread * 1e3:.3g} mrad"
+            + (" (rounding)" if spread < SNAP_RAD else "")
+        )
     return VehicleFrame(yaw, origin), notes

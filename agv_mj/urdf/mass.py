@@ -39,7 +39,11 @@ class MassProperties:
         for ln, m, _, I in self.links:
             k = (I[2, 2] / m) ** 0.5
             if k > 2 * extent_m and I[2, 2] > 0.1 * self.yaw_inertia_kgm2:
-                out.append(f"link {ln!r}: inertia I_zz {I[2, 2]:.4g} kg m^2 on {m:.4g} kg (radius of gyration {k:.3g} m, the wheels reach {extent_m:.3g} m) looks like a placeholder; it is {100 * I[2, 2] / self.yaw_inertia_kgm2:.0f} % of the yaw inertia")
+                out.append(
+                    f"link {ln!r}: inertia I_zz {I[2, 2]:.4g} kg m^2 on {m:.4g} kg (radius of gyration {k:.3g} m, the "
+                    f"wheels reach {extent_m:.3g} m) looks like a placeholder; it is "
+                    f"{100 * I[2, 2] / self.yaw_inertia_kgm2:.0f} % of the yaw inertia"
+                )
         return out
 
     def mass_of(self, names) -> float:

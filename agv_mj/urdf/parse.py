@@ -14,10 +14,6 @@ from agv_mj.errors import Problem, SpecError
 VERTICAL_TOL = 0.1  # |axis . z| below this is horizontal, above 1 - this vertical
 
 
-def _problem(file, where, msg, value=None, hint=None):
-    return Problem(file, where, value, msg, hint=hint)
-
-
 def xml_facts(tree) -> tuple[set[str], list[str]]:
     """Joint names named by transmissions, and Gazebo plugin filenames."""
     trans = set()
@@ -98,7 +94,15 @@ def check_tree(file: str, model) -> list[Problem]:
             if end not in links:
                 problems.append(Problem(file, f"joint {j.name!r}", end, "names a link that does not exist"))
         if j.child in parent_of:
-            problems.append(Problem(file, f"joint {j.name!r}", j.child, f"makes {j.child!r} the child of a second joint (after {parent_of[j.child]!r}): a kinematic loop or a duplicate; URDF describes trees only"))
+            problems.append(
+                Problem(
+                    file,
+                    f"joint {j.name!r}",
+                    j.child,
+                    f"makes {j.child!r} the child of a second joint (after {parent_of[j.child]!r}): a kinematic loop "
+                    f"or a duplicate; URDF describes trees only",
+                )
+            )
         parent_of[j.child] = j.name
     if problems:
         return problems
@@ -157,7 +161,9 @@ def read_robot(path: Path, xacro_args: dict | None = None, package_paths: dict |
     if tree_problems:
         raise SpecError(tree_problems)
     try:
-        u = yourdfpy.URDF(robot=model, build_scene_graph=True, load_meshes=False, build_collision_scene_graph=False, load_collision_meshes=False)
+        u = yourdfpy.URDF(
+            robot=model, build_scene_graph=True, load_meshes=False, build_collision_scene_graph=False, load_collision_meshes=False
+        )
     except Exception as e:  # yourdfpy raises plain ValueError/KeyError on bad files
         raise SpecError([Problem(file, "", None, f"cannot be parsed as URDF: {e}")]) from None
     trans, plugins = xml_facts(tree)

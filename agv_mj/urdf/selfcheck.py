@@ -65,12 +65,27 @@ def self_check(text: str, targets: list[Target], file: str) -> str:
         dc = float(np.linalg.norm(c - t.centre))
         record("centre", dc, who)
         if dc > TOL_M:
-            problems.append(Problem(file, f"wheel {who}", None, f"self-check: the vehicle file puts the wheel centre at {np.round(c, 4).tolist()} m, the URDF at {np.round(t.centre, 4).tolist()} m ({dc * 1e3:.3g} mm apart, allowed 1 mm)"))
+            problems.append(
+                Problem(
+                    file,
+                    f"wheel {who}",
+                    None,
+                    f"self-check: the vehicle file puts the wheel centre at {np.round(c, 4).tolist()} m, the URDF at "
+                    f"{np.round(t.centre, 4).tolist()} m ({dc * 1e3:.3g} mm apart, allowed 1 mm)",
+                )
+            )
         if t.axis is not None:
             da = math.acos(min(1.0, abs(float(np.dot(a, t.axis / np.linalg.norm(t.axis))))))
             record("axis", da, who)
             if da > TOL_RAD:
-                problems.append(Problem(file, f"wheel {who}", None, f"self-check: the spin axis differs from the URDF's by {da * 1e3:.3g} mrad (allowed 1 mrad)"))
+                problems.append(
+                    Problem(
+                        file,
+                        f"wheel {who}",
+                        None,
+                        f"self-check: the spin axis differs from the URDF's by {da * 1e3:.3g} mrad (allowed 1 mrad)",
+                    )
+                )
         if t.radius is not None:
             dr = abs(u.radius_m - t.radius)
             record("radius", dr, who)
@@ -81,5 +96,6 @@ def self_check(text: str, targets: list[Target], file: str) -> str:
     (c, cw), (a, aw), (r, rw) = worst["centre"], worst["axis"], worst["radius"]
     return (
         f"self-check: {len(targets)} units rebuilt from the vehicle file against the URDF's forward kinematics: "
-        f"worst centre {c * 1e3:.3g} mm{f' ({cw})' if cw else ''}, axis {a * 1e3:.3g} mrad{f' ({aw})' if aw else ''}, radius {r * 1e3:.3g} mm{f' ({rw})' if rw else ''} (limits 1 mm, 1 mrad)"
+        f"worst centre {c * 1e3:.3g} mm{f' ({cw})' if cw else ''}, axis {a * 1e3:.3g} mrad{f' ({aw})' if aw else ''}, "
+        f"radius {r * 1e3:.3g} mm{f' ({rw})' if rw else ''} (limits 1 mm, 1 mrad)"
     )

@@ -54,13 +54,16 @@ class UnitBuilder:
         share = mass.total_kg * 9.81 / n_units
         self.C_default = self.defaults.cornering_coefficient_per_rad * share
         self.assumptions.append(
-            f"cornering stiffness {self.C_default:.4g} N/rad per wheel = {self.defaults.cornering_coefficient_per_rad} /rad x the equal static load {share:.4g} N (URDF has no tyre data)"
+            f"cornering stiffness {self.C_default:.4g} N/rad per wheel = "
+            f"{self.defaults.cornering_coefficient_per_rad} /rad x the equal static load {share:.4g} N (URDF has no tyre data)"
         )
         self.rr = to_doc(self.defaults.rolling_resistance)
         self.assumptions.append(f"rolling resistance {self.rr} for every unit")
         self.any_trans = bool(robot.transmissions)
         if not self.any_trans:
-            self.assumptions.append("no <transmission> in the file: every fixed-axle wheel is taken as driven, steering joints as motor-steered")
+            self.assumptions.append(
+                "no <transmission> in the file: every fixed-axle wheel is taken as driven, steering joints as motor-steered"
+            )
         self.motor = to_doc(self.defaults.motor)
 
     def pos(self, p_root) -> list[float]:
@@ -95,7 +98,9 @@ class UnitBuilder:
         m = max(self.mass.mass_of(names), 1e-3)
         ib = max(self.mass.inertia_about(names, w["centre"], w["axis"]), 1e-6)
         if not driven:
-            self.assumptions.append(f"{w['name']}: a fixed wheel without transmission: taken as driven anyway (the spec has no undriven fixed wheel)")
+            self.assumptions.append(
+                f"{w['name']}: a fixed wheel without transmission: taken as driven anyway (the spec has no undriven fixed wheel)"
+            )
         self._target(w["name"], [w])
         return {
             "name": w["name"],
@@ -131,8 +136,17 @@ class UnitBuilder:
         powered = self._get(sname, "powered", (sj.name in r.transmissions) if self.any_trans else True)
         wheels_driven = any(w["joint"].name in r.transmissions for w in ws) if self.any_trans else True
         if len(ws) > 1:
-            self.assumptions.append(f"{sname}: {len(ws)} wheels on one steering joint (a powered caster module) lumped into one unit at the module centre")
-        base = {"name": sname, "position_m": [_r6(A[0]), _r6(A[1])], "radius_m": _r6(radius), "mass_kg": _r6(m), "spin_inertia_kgm2": _g6(ib), "steer_inertia_kgm2": _g6(ist)}
+            self.assumptions.append(
+                f"{sname}: {len(ws)} wheels on one steering joint (a powered caster module) lumped into one unit at the module centre"
+            )
+        base = {
+            "name": sname,
+            "position_m": [_r6(A[0]), _r6(A[1])],
+            "radius_m": _r6(radius),
+            "mass_kg": _r6(m),
+            "spin_inertia_kgm2": _g6(ib),
+            "steer_inertia_kgm2": _g6(ist),
+        }
         if not powered:
             why = "the overlay says powered = false" if self._get(sname, "powered", None) is False else "no <transmission> names it"
             trail = math.hypot(dx, dy)
@@ -141,9 +155,15 @@ class UnitBuilder:
             zeta = math.pi if zeta <= -math.pi + 1e-9 else zeta
             zeta = _r6(zeta)
             role = "trailing" if abs(zeta) < math.pi / 2 else "leading (initial angle pi: it swings round to trail once it rolls)"
-            self.assumptions.append(f"{sname}: a swivel ({why}): a free caster, trail {trail:.4g} m, {role}, initial angle {zeta:.4g} rad, Coulomb side friction")
+            self.assumptions.append(
+                f"{sname}: a swivel ({why}): a free caster, trail {trail:.4g} m, {role}, initial angle {zeta:.4g} "
+                f"rad, Coulomb side friction"
+            )
             if trail > 1e-9 and abs(across) > NOISE_M:
-                self.assumptions.append(f"{sname}: the wheel sits {across:.4g} m beside the line from its swivel along its rolling direction, which a caster of the spec cannot hold")
+                self.assumptions.append(
+                    f"{sname}: the wheel sits {across:.4g} m beside the line from its swivel along its rolling "
+                    f"direction, which a caster of the spec cannot hold"
+                )
             self._target(sname, ws, zeta)
             side = self._ovr(sname).side_friction if self._ovr(sname) is not None else None
             return {
@@ -156,18 +176,25 @@ class UnitBuilder:
         side = math.copysign(1.0, A[1]) if A[1] != 0 else 0.0
         if abs(along) > NOISE_M and abs(along) > abs(across):
             steering = {"type": "B", "offset_m": _r6(along), "column_length_m": _r6(max(column, 0.0)), "inclination_rad": 0.0}
-            self.assumptions.append(f"{sname}: the wheel centre is {along:.4g} m {'ahead of' if along > 0 else 'behind'} the steering axis along its rolling direction: a Type B column with no inclination")
+            self.assumptions.append(
+                f"{sname}: the wheel centre is {along:.4g} m {'ahead of' if along > 0 else 'behind'} the steering "
+                f"axis along its rolling direction: a Type B column with no inclination"
+            )
             if abs(across) > NOISE_M:
                 self.assumptions.append(f"{sname}: its lateral offset {across:.4g} m cannot be held with the longitudinal one")
         else:
             offset = side * across if side else 0.0
             if abs(offset) > NOISE_M:
-                self.assumptions.append(f"{sname}: Type A offset {offset:.4g} m ({'outboard' if offset > 0 else 'inboard'} of the steering axis)")
+                self.assumptions.append(
+                    f"{sname}: Type A offset {offset:.4g} m ({'outboard' if offset > 0 else 'inboard'} of the steering axis)"
+                )
             elif abs(across) > 1e-9:
                 self.assumptions.append(f"{sname}: offset {across:.3g} m below {NOISE_M * 1e3:g} mm taken as 0")
                 offset = 0.0
             if not side and abs(across) > NOISE_M:
-                self.assumptions.append(f"{sname}: on the centre line, where a Type A offset has no outward side: its offset {across:.4g} m is lost")
+                self.assumptions.append(
+                    f"{sname}: on the centre line, where a Type A offset has no outward side: its offset {across:.4g} m is lost"
+                )
             if abs(along) > 1e-9:
                 self.assumptions.append(f"{sname}: the wheel centre's {along:.3g} m along the rolling direction is dropped")
             steering = {"type": "A", "offset_m": _r6(offset), "column_length_m": _r6(max(column, 0.0))}
@@ -177,7 +204,10 @@ class UnitBuilder:
         if abs(h0) > SNAP_RAD:
             # The file's steering angle is measured from x; the joint's zero points the wheel along h0.
             limits = [max(-math.pi, limits[0] + h0), min(math.pi, limits[1] + h0)]
-            self.assumptions.append(f"{sname}: at the joint's zero the wheel rolls at {h0:.4g} rad from x: the file's steering angle is the joint angle + {h0:.4g} rad")
+            self.assumptions.append(
+                f"{sname}: at the joint's zero the wheel rolls at {h0:.4g} rad from x: the file's steering angle is "
+                f"the joint angle + {h0:.4g} rad"
+            )
         else:
             h0 = 0.0
         self._target(sname, ws, h0)
@@ -201,11 +231,16 @@ class UnitBuilder:
         inertia = _g6(max(0.5 * max(m, 1e-3) * s["radius"] ** 2, 1e-7))
         side = to_doc(o.side_friction) if o is not None and o.side_friction is not None else {"law": "coulomb", "k_cn": k}
         rolling = to_doc(o.rolling_resistance) if o is not None and o.rolling_resistance is not None else {"model": "constant", "f_r": k}
-        self.assumptions.append(f"{s['name']}: a fixed {s['kind']} support without swivel, taken as a zero-trail caster with side friction {side} and rolling resistance {rolling}")
+        self.assumptions.append(
+            f"{s['name']}: a fixed {s['kind']} support without swivel, taken as a zero-trail caster with side "
+            f"friction {side} and rolling resistance {rolling}"
+        )
         self.targets.append(Target(s["name"], (s["name"],), self.frame.point(s["centre"]), None, s["radius"], 0.0, height=False))
         gap = float(self.frame.point(s["centre"])[2]) - s["radius"]
         if abs(gap) > 1e-4:
-            self.assumptions.append(f"{s['name']}: its bottom is {gap * 1e3:.3g} mm {'above' if gap > 0 else 'below'} the wheels' ground: taken as touching it")
+            self.assumptions.append(
+                f"{s['name']}: its bottom is {gap * 1e3:.3g} mm {'above' if gap > 0 else 'below'} the wheels' ground: taken as touching it"
+            )
         return {
             "name": s["name"],
             "kind": "caster",

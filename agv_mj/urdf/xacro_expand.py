@@ -43,7 +43,10 @@ def leftover_problems(file: str, tree) -> list[Problem]:
     for line, kind, what in _substitutions(tree):
         first.setdefault(kind, (line, what))
         count[kind] = count.get(kind, 0) + 1
-    return [Problem(file, "xacro", first[k][1], f"unexpanded {k} after expansion ({count[k]} in the file)", hint="give the value in the file") for k in first]
+    return [
+        Problem(file, "xacro", first[k][1], f"unexpanded {k} after expansion ({count[k]} in the file)", hint="give the value in the file")
+        for k in first
+    ]
 
 
 @contextlib.contextmanager
@@ -77,9 +80,21 @@ def expand(path: Path, args: dict[str, str] | None = None, package_paths: dict[s
             text = doc.toprettyxml(indent="  ")
     except Exception as e:  # xacro raises its own XacroException, NameError, KeyError, XML errors ...
         if missing:
-            raise SpecError([Problem(file, "xacro", f"$(find {missing[0]})", "names a package whose folder is not known", hint=f"give it: --package-path {missing[0]}=FOLDER")]) from None
+            raise SpecError(
+                [
+                    Problem(
+                        file,
+                        "xacro",
+                        f"$(find {missing[0]})",
+                        "names a package whose folder is not known",
+                        hint=f"give it: --package-path {missing[0]}=FOLDER",
+                    )
+                ]
+            ) from None
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         if type(e).__name__ == "ArgException":
-            raise SpecError([Problem(file, "xacro", None, f"needs the argument {msg!r}", hint=f"give it: --xacro-arg {msg}:=VALUE")]) from None
+            raise SpecError(
+                [Problem(file, "xacro", None, f"needs the argument {msg!r}", hint=f"give it: --xacro-arg {msg}:=VALUE")]
+            ) from None
         raise SpecError([Problem(file, "xacro", None, f"cannot be expanded: {msg}")]) from None
     return text

@@ -114,7 +114,11 @@ class VehicleArrays:
         self.m_w = np.zeros(n)  # a unit's wheel mass at its (moving) centre; driving wheels are rigid
         self.izz_u = np.zeros(n)  # inertia about the steering axis turning with the unit's angle
         cx, cy = lay.chassis_com_m[:2]
-        m_R, S, I_R = lay.chassis_mass_kg + lay.sprung_mass_kg, np.array([lay.chassis_mass_kg * cx, lay.chassis_mass_kg * cy]), lay.chassis_inertia_kgm2[2] + lay.chassis_mass_kg * (cx * cx + cy * cy) + lay.sprung_yaw_inertia_kgm2
+        m_R, S, I_R = (
+            lay.chassis_mass_kg + lay.sprung_mass_kg,
+            np.array([lay.chassis_mass_kg * cx, lay.chassis_mass_kg * cy]),
+            lay.chassis_inertia_kgm2[2] + lay.chassis_mass_kg * (cx * cx + cy * cy) + lay.sprung_yaw_inertia_kgm2,
+        )
         for i, (u, ub) in enumerate(zip(spec.units, lay.units)):
             A, Bc = np.array(ub.joint_a_m[:2]), np.array(ub.wheel_centre_m[:2])
             m_R += ub.fork_mass_kg

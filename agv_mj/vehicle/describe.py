@@ -78,9 +78,7 @@ def kinematic_class(spec: VehicleSpec, *, seed: int = 0) -> dict:
             else "one fixed point where the fixed wheels' axes meet"
         )
     elif rank_f == 1:
-        icr = "anywhere on the common axis of the fixed wheels" + (
-            " (the steered wheels are aimed at it)" if steered_units else ""
-        )
+        icr = "anywhere on the common axis of the fixed wheels" + (" (the steered wheels are aimed at it)" if steered_units else "")
     else:
         icr = "anywhere in the plane"
     return {
@@ -174,7 +172,10 @@ def format_text(d: dict) -> str:
     """Human-readable report of :func:`describe`."""
     c, ld, m, k = d["counts"], d["load"], d["mass"], d["kinematics"]
     lines = [f"{d['name']}  ({d['source']}, written in the {d['source_frame']} frame; shown in ISO 8855: x fwd, y left)", ""]
-    hdr = f"{'#':>2}  {'name':<20} {'kind':<17} {'type':<4} {'A x[m]':>7} {'A y[m]':>7} {'A z[m]':>6} {'d[m]':>6} {'R[m]':>6} {'mass':>7} {'Fz[N]':>9} {'share':>6}"
+    hdr = (
+        f"{'#':>2}  {'name':<20} {'kind':<17} {'type':<4} {'A x[m]':>7} {'A y[m]':>7} {'A z[m]':>6} "
+        f"{'d[m]':>6} {'R[m]':>6} {'mass':>7} {'Fz[N]':>9} {'share':>6}"
+    )
     lines += [hdr, "-" * len(hdr)]
     for u in d["units"]:
         lines.append(
@@ -189,13 +190,19 @@ def format_text(d: dict) -> str:
         f"DOF              {c['dof']}",
         f"N_var            {c['N_var']}  (n_d + n_s + 2 n_ds, thesis eq. 2.1)",
         f"N_R              {c['N_R']}  ((n_d + n_ds) - DOF = {c['N_R_signed']}){nr_note}",
-        f"ODE order        {c['ode_order']}  (body velocities + pose); agv-mj state dimension {c['state_dimension']} (+2 per caster swivel)",
+        f"ODE order        {c['ode_order']}  (body velocities + pose); agv-mj state dimension {c['state_dimension']} "
+        f"(+2 per caster swivel)",
         f"load model       {ld['model']}; layout on {ld['wheel_axes']} wheel axes is "
         + ("statically INDETERMINATE" if ld["statically_indeterminate"] else "statically determinate")
         + (" (explicit shares)" if ld["explicit_shares"] else ""),
         f"load residual    pitch {ld['residual_pitch_moment_Nm']:.3f} N m, roll {ld['residual_roll_moment_Nm']:.3f} N m"
-        + ("  (the assumed loads do not balance the weight about the mass centre)" if max(abs(ld['residual_pitch_moment_Nm']), abs(ld['residual_roll_moment_Nm'])) > 1e-6 else ""),
-        f"mass             total {m['total_kg']:.2f} kg = main body {m['main_body_kg']:.2f} + units {m['units_kg']:.2f} + sprung {m['sprung_kg']:.2f}; "
+        + (
+            "  (the assumed loads do not balance the weight about the mass centre)"
+            if max(abs(ld["residual_pitch_moment_Nm"]), abs(ld["residual_roll_moment_Nm"])) > 1e-6
+            else ""
+        ),
+        f"mass             total {m['total_kg']:.2f} kg = main body {m['main_body_kg']:.2f} + units "
+        f"{m['units_kg']:.2f} + sprung {m['sprung_kg']:.2f}; "
         f"CG height {m['cg_height_m']:.3f} m",
         f"inertia          I_z {m['I_z_kgm2']:.4g}, I_x {m['I_x_kgm2']:.4g}, I_xz {m['I_xz_kgm2']:.4g} kg m^2",
         f"kinematic class  (delta_m, delta_s) = {k['type']}  (Campion, Bastin & d'Andrea-Novel 1996)"

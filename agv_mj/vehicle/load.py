@@ -17,9 +17,9 @@ from dataclasses import replace
 from pathlib import Path
 
 from agv_mj.errors import Problem, SpecError
-from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.formats.files import read_toml
 from agv_mj.formats.signals import Schedule
+from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.formats.vehicle import GRAVITY_MPS2, Unit, VehicleSpec
 from agv_mj.vehicle import loads
 from agv_mj.vehicle.mass import LayoutError, mass_layout
@@ -44,18 +44,29 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
     points: list[tuple[int, tuple[float, float]]] = []
     for i, u in enumerate(spec.units):
         if u.name in names:
-            problems.append(Problem(file, f"units[{i}].name", u.name, f"duplicates the name of units[{names[u.name]}]; names must be unique"))
+            problems.append(
+                Problem(file, f"units[{i}].name", u.name, f"duplicates the name of units[{names[u.name]}]; names must be unique")
+            )
         else:
             names[u.name] = i
         for j, p in points:
             if math.dist(p, u.position_m) < 1e-6:
-                problems.append(Problem(file, f"units[{i}].position_m", list(u.position_m), f"is the same point as units[{j}]; two units cannot share joint A"))
+                problems.append(
+                    Problem(
+                        file,
+                        f"units[{i}].position_m",
+                        list(u.position_m),
+                        f"is the same point as units[{j}]; two units cannot share joint A",
+                    )
+                )
         points.append((i, u.position_m))
         st = u.steering
         if st is not None and st.type == "A" and st.offset_m != 0 and u.position_m[1] == 0.0:
             problems.append(
                 Problem(
-                    file, f"units[{i}].steering.offset_m", st.offset_m,
+                    file,
+                    f"units[{i}].steering.offset_m",
+                    st.offset_m,
                     "a Type A offset points outwards (sign of y), which is undefined for a unit on the centre line y = 0",
                     hint="move the unit off y = 0 or set offset_m = 0",
                 )
@@ -65,19 +76,32 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
     if body.mass_kg - m_units - body.sprung_mass_kg <= 0:
         problems.append(
             Problem(
-                file, "body.mass_kg", body.mass_kg,
-                f"must exceed the unit masses ({m_units:g} kg) plus the sprung mass ({body.sprung_mass_kg:g} kg): it is the total vehicle mass",
+                file,
+                "body.mass_kg",
+                body.mass_kg,
+                f"must exceed the unit masses ({m_units:g} kg) plus the sprung mass ({body.sprung_mass_kg:g} kg): it "
+                f"is the total vehicle mass",
             )
         )
     if spec.dof == 4 and body.sprung_mass_kg > 0:
         ms, hs = body.sprung_mass_kg, body.sprung_cg_above_roll_axis_m
         if not body.roll_stiffness_Nm_per_rad > ms * GRAVITY_MPS2 * hs:
             problems.append(
-                Problem(file, "body.roll_stiffness_Nm_per_rad", body.roll_stiffness_Nm_per_rad, f"must exceed m_s g h_s = {ms * GRAVITY_MPS2 * hs:.4g} N m/rad, or the sprung mass falls over")
+                Problem(
+                    file,
+                    "body.roll_stiffness_Nm_per_rad",
+                    body.roll_stiffness_Nm_per_rad,
+                    f"must exceed m_s g h_s = {ms * GRAVITY_MPS2 * hs:.4g} N m/rad, or the sprung mass falls over",
+                )
             )
         if body.roll_inertia_kgm2 < ms * hs * hs:
             problems.append(
-                Problem(file, "body.roll_inertia_kgm2", body.roll_inertia_kgm2, f"must be >= m_s h_s^2 = {ms * hs * hs:.4g} kg m^2 (it is taken about the roll axis)")
+                Problem(
+                    file,
+                    "body.roll_inertia_kgm2",
+                    body.roll_inertia_kgm2,
+                    f"must be >= m_s h_s^2 = {ms * hs * hs:.4g} kg m^2 (it is taken about the roll axis)",
+                )
             )
     return problems
 
@@ -92,12 +116,25 @@ def check_inputs_for(spec: VehicleSpec, schedule: Schedule, file: str, prefix: s
         for name in getattr(schedule, group):
             path = f"{prefix}.{group}.{name}"
             if name not in allowed:
-                problems.append(Problem(file, path, None, f"names no {what} unit", choices=tuple(allowed) or ("(none)",), hint=did_you_mean(name, allowed)))
+                problems.append(
+                    Problem(
+                        file, path, None, f"names no {what} unit", choices=tuple(allowed) or ("(none)",), hint=did_you_mean(name, allowed)
+                    )
+                )
                 continue
             if group == "voltage_V" and not by_name[name].motor.voltage_drive:
-                problems.append(Problem(file, path, None, "voltage drive needs motor.back_emf_Vs_per_rad and motor.resistance_ohm of that unit"))
+                problems.append(
+                    Problem(file, path, None, "voltage drive needs motor.back_emf_Vs_per_rad and motor.resistance_ohm of that unit")
+                )
     for name in sorted(set(schedule.current_A) & set(schedule.voltage_V)):
-        problems.append(Problem(file, f"{prefix}.voltage_V.{name}", None, "unit is also in inputs.current_A; drive each motor by current or by voltage, not both"))
+        problems.append(
+            Problem(
+                file,
+                f"{prefix}.voltage_V.{name}",
+                None,
+                "unit is also in inputs.current_A; drive each motor by current or by voltage, not both",
+            )
+        )
     return problems
 
 
@@ -182,7 +219,9 @@ def set_path(doc: dict, key: str, value, file: str, where: str) -> None:
             match = [u for u in node["units"] if isinstance(u, dict) and u.get("name") == name]
             if not match:
                 names = [str(u.get("name")) for u in node["units"] if isinstance(u, dict)]
-                raise SpecError([Problem(file, where, None, f"names no unit {name!r}", choices=tuple(names), hint=did_you_mean(name, names))])
+                raise SpecError(
+                    [Problem(file, where, None, f"names no unit {name!r}", choices=tuple(names), hint=did_you_mean(name, names))]
+                )
             node = match[0]
             i += 2
             continue

@@ -130,7 +130,14 @@ def check_load_model(spec: VehicleSpec, file: str) -> list[Problem]:
     if shares:
         if model == "equal":
             problems.append(
-                Problem(file, "load.shares", None, "shares are used by the static and dynamic models only", choices=("static", "dynamic"), hint="set load.model or remove load.shares")
+                Problem(
+                    file,
+                    "load.shares",
+                    None,
+                    "shares are used by the static and dynamic models only",
+                    choices=("static", "dynamic"),
+                    hint="set load.model or remove load.shares",
+                )
             )
         for k in shares:
             if k not in names:
@@ -150,7 +157,7 @@ def check_load_model(spec: VehicleSpec, file: str) -> list[Problem]:
                 None,
                 f"is required: this layout of {len(names)} units on {len(axles(spec))} wheel axes is statically indeterminate "
                 "(thesis app. C), so statics cannot split the weight",
-                hint="give load.shares = { <unit> = <fraction>, ... } summing to 1, or use load.model = \"equal\"",
+                hint='give load.shares = { <unit> = <fraction>, ... } summing to 1, or use load.model = "equal"',
             )
         )
     return problems
@@ -161,13 +168,25 @@ def check_supported(spec: VehicleSpec, file: str) -> list[Problem]:
     G = support_matrix(spec)
     if np.linalg.matrix_rank(G, tol=1e-9) < 3:
         return [
-            Problem(file, "units", None, f"the {len(spec.units)} contact points are collinear (or fewer than 3): the vehicle cannot stand; add a support off that line")
+            Problem(
+                file,
+                "units",
+                None,
+                f"the {len(spec.units)} contact points are collinear (or fewer than 3): the vehicle cannot stand; add "
+                f"a support off that line",
+            )
         ]
     F = static_loads(spec)
     out = []
     for u, f in zip(spec.units, F):
         if f < -NEGATIVE_LOAD_TOL_N:
             out.append(
-                Problem(file, f"load ({u.name})", round(float(f), 6), "static load is negative: the mass centre lies outside the support polygon", hint="check positions; the body frame origin is below the mass centre")
+                Problem(
+                    file,
+                    f"load ({u.name})",
+                    round(float(f), 6),
+                    "static load is negative: the mass centre lies outside the support polygon",
+                    hint="check positions; the body frame origin is below the mass centre",
+                )
             )
     return out

@@ -146,19 +146,33 @@ def mass_layout(spec, mode: str = "distributed") -> MassLayout:
     m_units = sum(x.wheel_mass_kg + x.fork_mass_kg for x in units)
     m_ch = b.mass_kg - m_units - ms
     # The chassis's own centre puts the whole vehicle's centre at (0, 0, h_g).
-    first = sum(x.wheel_mass_kg * np.array(x.wheel_centre_m) + x.fork_mass_kg * np.array(x.joint_a_m) for x in units) + ms * np.array([0.0, 0.0, z_s])
+    first = sum(x.wheel_mass_kg * np.array(x.wheel_centre_m) + x.fork_mass_kg * np.array(x.joint_a_m) for x in units) + ms * np.array(
+        [0.0, 0.0, z_s]
+    )
     r_ch = (np.array([0.0, 0.0, b.mass_kg * b.cg_height_m]) - first) / m_ch
     if r_ch[2] < 0:
-        raise LayoutError("body.cg_height_m", b.cg_height_m, f"the main body's own centre would lie {r_ch[2]:.3f} m below the ground once the units and the sprung mass are placed; raise cg_height_m")
+        raise LayoutError(
+            "body.cg_height_m",
+            b.cg_height_m,
+            f"the main body's own centre would lie {r_ch[2]:.3f} m below the ground once the units and the sprung "
+            f"mass are placed; raise cg_height_m",
+        )
     # Yaw inertia left for the chassis once the units (and the sprung mass) are accounted.
     unit_izz = sum(
-        x.wheel_mass_kg * (x.wheel_centre_m[0] ** 2 + x.wheel_centre_m[1] ** 2) + x.wheel_inertia_kgm2[2] + x.fork_mass_kg * (x.joint_a_m[0] ** 2 + x.joint_a_m[1] ** 2) + x.fork_inertia_kgm2
+        x.wheel_mass_kg * (x.wheel_centre_m[0] ** 2 + x.wheel_centre_m[1] ** 2)
+        + x.wheel_inertia_kgm2[2]
+        + x.fork_mass_kg * (x.joint_a_m[0] ** 2 + x.joint_a_m[1] ** 2)
+        + x.fork_inertia_kgm2
         for x in units
     )
     izz_s = 0.5 * b.roll_inertia_kgm2 if roll else 0.0
     izz_ch = b.yaw_inertia_kgm2 - unit_izz - izz_s - m_ch * (r_ch[0] ** 2 + r_ch[1] ** 2)
     if izz_ch <= 0:
-        raise LayoutError("body.yaw_inertia_kgm2", b.yaw_inertia_kgm2, f"the wheel units alone have {unit_izz:.4g} kg m^2 about the mass centre; the whole vehicle's yaw inertia must exceed it")
+        raise LayoutError(
+            "body.yaw_inertia_kgm2",
+            b.yaw_inertia_kgm2,
+            f"the wheel units alone have {unit_izz:.4g} kg m^2 about the mass centre; the whole vehicle's yaw inertia must exceed it",
+        )
     # Roll and pitch inertias of the main body are not in the spec (3 DOF): the
     # spec's I_x if given, else 0.6 I_z; pitch then satisfies the triangle
     # inequality with margin (MJCF output rounds to 6 digits).

@@ -77,7 +77,9 @@ class PreparedVehicle:
 
     @cached_property
     def law_constants(self) -> dict[str, np.ndarray]:
-        """The wheel law's per-unit constants (spec order): cornering stiffness, caster Coulomb coefficient, rolling resistance, static loads."""
+        """The wheel law's per-unit constants (spec order): cornering stiffness, caster Coulomb coefficient, rolling resistance, static
+        loads.
+        """
         a = self.arrays
         return {"cornering": a.C_alpha, "k_cn": a.k_cn, "k1": a.k1, "k2": a.k2, "fz": a.F_static}
 

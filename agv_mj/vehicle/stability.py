@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from agv_mj.formats.options import ModelOptions
-from agv_mj.vehicle.arrays import VehicleArrays
 from agv_mj.vehicle import wheel_law
+from agv_mj.vehicle.arrays import VehicleArrays
 from agv_mj.vehicle.mass import mass_matrix, partials
 
 RK4_LIMIT = 2.5  # dt * rate allowed for RK4 (its real-axis limit is 2.79)

@@ -38,17 +38,28 @@ def blueprint(result):
     body = [s for s in signal_names(spec) if "." not in s]
     budgeted = [b.name for b in result.budgets]
     quantities = ("slip_rad", "F_lat_N", "F_long_N", "F_z_N", "omega_radps", "steer_rad", "current_A")
-    per_unit = [rrb.Tabs(*[rrb.TimeSeriesView(origin=f"signals/{u.name}.{q}", name=f"{u.name} {q}") for u in spec.units], name=q) for q in quantities]
+    per_unit = [
+        rrb.Tabs(*[rrb.TimeSeriesView(origin=f"signals/{u.name}.{q}", name=f"{u.name} {q}") for u in spec.units], name=q)
+        for q in quantities
+    ]
     start = (float(result.mujoco["X_m"][0]), float(result.mujoco["Y_m"][0]))
     position, target = draw.eye(spec, start)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin="world", name="vehicles: MuJoCo solid, analytic ghost (forces: see report)", line_grid=rrb.LineGrid3D(visible=True, spacing=0.5),
-                                  eye_controls=rrb.EyeControls3D(position=position, look_target=target, eye_up=[0, 0, 1], tracking_entity=Paths.body("mujoco", "chassis"))),
+                rrb.Spatial3DView(
+                    origin="world",
+                    name="vehicles: MuJoCo solid, analytic ghost (forces: see report)",
+                    line_grid=rrb.LineGrid3D(visible=True, spacing=0.5),
+                    eye_controls=rrb.EyeControls3D(
+                        position=position, look_target=target, eye_up=[0, 0, 1], tracking_entity=Paths.body("mujoco", "chassis")
+                    ),
+                ),
                 rrb.Horizontal(
                     rrb.TextDocumentView(origin=Paths.report, name="report"),
-                    rrb.Tabs(*[rrb.TimeSeriesView(origin=f"errors/{s}", name=f"error {s}") for s in budgeted], name="errors and their budgets"),
+                    rrb.Tabs(
+                        *[rrb.TimeSeriesView(origin=f"errors/{s}", name=f"error {s}") for s in budgeted], name="errors and their budgets"
+                    ),
                     column_shares=[1, 1.4],
                 ),
                 row_shares=[1.5, 1],
@@ -64,12 +75,17 @@ def report_markdown(result, scale: float) -> str:
     from agv_mj.compare.report import format_report
 
     verdict = "**PASS**" if result.ok else "**FAIL**"
-    claims = "\n".join(f"- {'holds' if c.passed else 'does not hold'} ({c.engine}): {c.claim}" + ("" if c.expected else f" -- *why:* {c.reason}") for c in result.checks)
+    claims = "\n".join(
+        f"- {'holds' if c.passed else 'does not hold'} ({c.engine}): {c.claim}" + ("" if c.expected else f" -- *why:* {c.reason}")
+        for c in result.checks
+    )
     return (
         f"# {result.case.name}: {verdict}\n\n{result.case.description}\n\n"
         f"Force arrows: 1 m = {1 / scale:.4g} N (longitudinal light, lateral medium, normal dark); MuJoCo orange, analytic blue.\n\n"
         + (f"## Claims\n\n{claims}\n\n" if claims else "")
-        + "## Report\n\n```\n" + format_report(result) + "\n```\n"
+        + "## Report\n\n```\n"
+        + format_report(result)
+        + "\n```\n"
     )
 
 
@@ -84,8 +100,21 @@ def _properties(rec, result) -> None:
     sha = hashlib.sha256(open(src, "rb").read()).hexdigest() if src and not src.startswith("<") else ""
     rec.send_recording_name(case.name)
     options = json.dumps({"model": asdict(case.model), "analytic": asdict(case.analytic), "mujoco": asdict(case.mujoco)}, default=str)
-    rr.send_property("case", rr.AnyValues(name=case.name, file=str(case.path), vehicle=str(src), vehicle_sha256=sha, passed=bool(result.ok),
-                                          agv_mj=__version__, mujoco=mujoco.__version__, rerun=rr.__version__, options=options), recording=rec)
+    rr.send_property(
+        "case",
+        rr.AnyValues(
+            name=case.name,
+            file=str(case.path),
+            vehicle=str(src),
+            vehicle_sha256=sha,
+            passed=bool(result.ok),
+            agv_mj=__version__,
+            mujoco=mujoco.__version__,
+            rerun=rr.__version__,
+            options=options,
+        ),
+        recording=rec,
+    )
 
 
 def log_comparison(result, rec) -> None:
@@ -111,7 +140,12 @@ def log_comparison(result, rec) -> None:
         draw.log_path_and_icr(rec, engine, tr)
         times = [rr.TimeColumn(TIMELINE, duration=tr["time_s"])]
         for name in signal_names(spec):
-            rr.log(Paths.signal(name, engine), rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]), static=True, recording=rec)
+            rr.log(
+                Paths.signal(name, engine),
+                rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]),
+                static=True,
+                recording=rec,
+            )
             rr.send_columns(Paths.signal(name, engine), indexes=times, columns=rr.Scalars.columns(scalars=tr[name]), recording=rec)
     # Errors with their budgets: what is allowed at the case's step (MuJoCo's discretisation + documented + floor).
     t = result.analytic["time_s"]
@@ -120,7 +154,12 @@ def log_comparison(result, rec) -> None:
         err = result.analytic[b.name] - np.interp(t, result.mujoco["time_s"], result.mujoco[b.name])
         rr.log(Paths.error(b.name), rr.SeriesLines(colors=[[60, 200, 120]], names=["analytic - MuJoCo"]), static=True, recording=rec)
         rr.send_columns(Paths.error(b.name), indexes=times, columns=rr.Scalars.columns(scalars=err), recording=rec)
-        rr.log(Paths.tolerance(b.name), rr.SeriesLines(colors=[[200, 60, 60], [200, 60, 60]], names=["+ budget", "- budget"], widths=[1.0, 1.0]), static=True, recording=rec)
+        rr.log(
+            Paths.tolerance(b.name),
+            rr.SeriesLines(colors=[[200, 60, 60], [200, 60, 60]], names=["+ budget", "- budget"], widths=[1.0, 1.0]),
+            static=True,
+            recording=rec,
+        )
         bounds = np.column_stack([np.full(len(t), b.allowed), np.full(len(t), -b.allowed)])
         rr.send_columns(Paths.tolerance(b.name), indexes=times, columns=rr.Scalars.columns(scalars=bounds), recording=rec)
     rr.log(Paths.report, rr.TextDocument(report_markdown(result, scale), media_type=rr.MediaType.MARKDOWN), static=True, recording=rec)

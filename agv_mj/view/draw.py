@@ -125,8 +125,12 @@ def log_geometry(rec, sim, engine: str) -> None:
         rr.log(Paths.geom(engine, g.body, g.name), geom_archetype(g, rgba, fill), static=True, recording=rec)
         if wheel and g.kind == "cylinder":
             R = g.size[0]
-            rr.log(Paths.geom(engine, g.body, "spoke"), rr.LineStrips3D([[[-R, 0, 0], [R, 0, 0]], [[0, 0, -R], [0, 0, R]]], colors=[colour(engine, 1.2, 255)], radii=[0.006]),
-                   static=True, recording=rec)
+            rr.log(
+                Paths.geom(engine, g.body, "spoke"),
+                rr.LineStrips3D([[[-R, 0, 0], [R, 0, 0]], [[0, 0, -R], [0, 0, R]]], colors=[colour(engine, 1.2, 255)], radii=[0.006]),
+                static=True,
+                recording=rec,
+            )
 
 
 def log_motion(rec, sim, engine: str, trace, states: dict) -> None:
@@ -135,7 +139,9 @@ def log_motion(rec, sim, engine: str, trace, states: dict) -> None:
 
     times = [rr.TimeColumn(TIMELINE, duration=trace["time_s"])]
     for body, (pos, quat) in body_poses(sim, states).items():
-        rr.send_columns(Paths.body(engine, body), indexes=times, columns=rr.Transform3D.columns(translation=pos, quaternion=quat), recording=rec)
+        rr.send_columns(
+            Paths.body(engine, body), indexes=times, columns=rr.Transform3D.columns(translation=pos, quaternion=quat), recording=rec
+        )
 
 
 def force_scale(spec) -> float:
@@ -146,7 +152,10 @@ def force_scale(spec) -> float:
 
 
 def log_forces(rec, spec, engine: str, trace) -> float:
-    """Per-wheel ground forces at the contact points: longitudinal and lateral along the wheel's axes, normal up. Returns the scale [m/N]."""
+    """Per-wheel ground forces at the contact points: longitudinal and lateral along the wheel's axes, normal up.
+
+    Returns the scale [m/N].
+    """
     import rerun as rr
 
     t = trace["time_s"]
@@ -168,8 +177,18 @@ def log_forces(rec, spec, engine: str, trace) -> float:
     }
     shades = {"longitudinal": 1.25, "lateral": 0.8, "normal": 0.55}
     for kind in FORCE_KINDS:
-        rr.log(Paths.forces(engine, kind), rr.Arrows3D.from_fields(colors=[colour(engine, shades[kind], 255)], radii=[0.008]), static=True, recording=rec)
-        rr.send_columns(Paths.forces(engine, kind), indexes=times, columns=rr.Arrows3D.columns(origins=origins, vectors=(vecs[kind] * scale).reshape(-1, 3)).partition([n] * len(t)), recording=rec)
+        rr.log(
+            Paths.forces(engine, kind),
+            rr.Arrows3D.from_fields(colors=[colour(engine, shades[kind], 255)], radii=[0.008]),
+            static=True,
+            recording=rec,
+        )
+        rr.send_columns(
+            Paths.forces(engine, kind),
+            indexes=times,
+            columns=rr.Arrows3D.columns(origins=origins, vectors=(vecs[kind] * scale).reshape(-1, 3)).partition([n] * len(t)),
+            recording=rec,
+        )
     return scale
 
 
@@ -187,12 +206,25 @@ def log_path_and_icr(rec, engine: str, trace) -> None:
         wx = trace["X_m"] + np.cos(yaw) * ix - np.sin(yaw) * iy
         wy = trace["Y_m"] + np.sin(yaw) * ix + np.cos(yaw) * iy
     positions = np.stack([wx, wy, np.full_like(t, 0.01)], axis=1)[ok]
-    rr.log(Paths.icr(engine), rr.Points3D.from_fields(colors=[colour(engine, 1.0, 255)], radii=[0.03], labels=["centre of rotation"]), static=True, recording=rec)
-    rr.send_columns(Paths.icr(engine), indexes=[rr.TimeColumn(TIMELINE, duration=t)], columns=rr.Points3D.columns(positions=positions).partition(ok.astype(int)), recording=rec)
+    rr.log(
+        Paths.icr(engine),
+        rr.Points3D.from_fields(colors=[colour(engine, 1.0, 255)], radii=[0.03], labels=["centre of rotation"]),
+        static=True,
+        recording=rec,
+    )
+    rr.send_columns(
+        Paths.icr(engine),
+        indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+        columns=rr.Points3D.columns(positions=positions).partition(ok.astype(int)),
+        recording=rec,
+    )
 
 
 def eye(spec, start=(0.0, 0.0)) -> tuple[list[float], list[float]]:
-    """``(position, look_target)`` of a 3D camera that sees the vehicle whole: behind, beside and above it, at a distance set by its size."""
+    """``(position, look_target)`` of a 3D camera that sees the vehicle whole.
+
+    Behind, beside and above it, at a distance set by its size.
+    """
     xs = [u.position_m[0] for u in spec.units]
     ys = [u.position_m[1] for u in spec.units]
     size = max(0.3, max(xs) - min(xs), max(ys) - min(ys))

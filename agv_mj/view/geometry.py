@@ -32,7 +32,12 @@ class Geom:
     rgba: tuple[float, float, float, float]
 
 
-_KINDS = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder", int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere"}
+_KINDS = {
+    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+}
 
 
 def visual_geoms(m: mujoco.MjModel) -> list[Geom]:
@@ -44,15 +49,28 @@ def visual_geoms(m: mujoco.MjModel) -> list[Geom]:
             continue
         w, x, y, z = m.geom_quat[g]
         rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
-        out.append(Geom(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])), mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
-                        kind, tuple(map(float, m.geom_size[g])), tuple(map(float, m.geom_pos[g])), (float(x), float(y), float(z), float(w)), tuple(map(float, rgba))))
+        out.append(
+            Geom(
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])),
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
+                kind,
+                tuple(map(float, m.geom_size[g])),
+                tuple(map(float, m.geom_pos[g])),
+                (float(x), float(y), float(z), float(w)),
+                tuple(map(float, rgba)),
+            )
+        )
     return out
 
 
 def drawn_bodies(m: mujoco.MjModel) -> list[str]:
     """Bodies that carry a visual geom, in body order."""
     names = {g.body for g in visual_geoms(m)}
-    return [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, m.nbody) if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) in names]
+    return [
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
+        for b in range(1, m.nbody)
+        if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) in names
+    ]
 
 
 def body_poses(sim, states: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -128,7 +146,9 @@ def axle_lines(spec, steer: dict[str, float]) -> list[tuple[np.ndarray, np.ndarr
 
 
 def centre_of_rotation(lines) -> tuple[np.ndarray | None, float]:
-    """The point nearest to every axle line (least squares) and the largest distance from it to a line; ``None`` when the axles are parallel."""
+    """The point nearest to every axle line (least squares) and the largest distance from it to a line; ``None`` when the axles are
+    parallel.
+    """
     A, b = np.zeros((2, 2)), np.zeros(2)
     for p, d in lines:
         P = np.eye(2) - np.outer(d, d)  # projector across the line

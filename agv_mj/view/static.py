@@ -22,19 +22,27 @@ MEET_TOL_M = 1e-3  # axle lines within this of one point meet there
 
 def layout_text(spec, steer: dict, icr, miss: float, free_casters: bool = False) -> str:
     rows = "\n".join(
-        f"| {u.name} | {u.kind} | {u.position_m[0]:.3f} | {u.position_m[1]:.3f} | {u.radius_m:.3f} | {u.offset_m:.3f} | {steer.get(u.name, u.caster.initial_angle_rad if u.kind == 'caster' else 0.0):.4f} |"
+        f"| {u.name} | {u.kind} | {u.position_m[0]:.3f} | {u.position_m[1]:.3f} | {u.radius_m:.3f} | {u.offset_m:.3f} "
+        f"| {steer.get(u.name, u.caster.initial_angle_rad if u.kind == 'caster' else 0.0):.4f} |"
         for u in spec.units
     )
     if icr is None:
         meet = "The axle lines are parallel: the vehicle can translate across them, it has no centre of rotation in this configuration."
     elif miss <= MEET_TOL_M:
-        meet = f"The axle lines meet at x = {icr[0]:.3f} m, y = {icr[1]:.3f} m (within {miss * 1e3:.2g} mm): the centre of rotation of this steering configuration."
+        meet = (
+            f"The axle lines meet at x = {icr[0]:.3f} m, y = {icr[1]:.3f} m (within {miss * 1e3:.2g} mm): "
+            "the centre of rotation of this steering configuration."
+        )
     else:
-        meet = f"The axle lines do **not** meet: the nearest point to all of them, x = {icr[0]:.3f} m, y = {icr[1]:.3f} m, misses one by {miss:.3f} m, so the wheels must slip in this configuration."
+        meet = (
+            f"The axle lines do **not** meet: the nearest point to all of them, x = {icr[0]:.3f} m, "
+            f"y = {icr[1]:.3f} m, misses one by {miss:.3f} m, so the wheels must slip in this configuration."
+        )
     if free_casters:
         meet += " Free casters are left out: they swivel to the centre the other wheels set."
     return (
-        f"# {spec.name}\n\n{spec.description}\n\nBody frame: ISO 8855 (x forward, y left, z up), origin on the ground below the mass centre.\n\n"
+        f"# {spec.name}\n\n{spec.description}\n\nBody frame: ISO 8855 (x forward, y left, z up), origin on the ground "
+        f"below the mass centre.\n\n"
         "| unit | kind | x [m] | y [m] | R [m] | offset [m] | angle [rad] |\n| --- | --- | --- | --- | --- | --- | --- |\n"
         f"{rows}\n\n{meet}\n"
     )
@@ -63,11 +71,31 @@ def log_vehicle(rec, spec, steer: dict[str, float]) -> None:
         x, y = u.wheel_centre_xy(steer.get(u.name, u.caster.initial_angle_rad if u.kind == "caster" else 0.0))
         centres.append([x, y, u.radius_m])
         labels.append(f"{u.name} ({u.kind.replace('_', '-')}{', type ' + u.steering.type if u.steering is not None else ''})")
-    rr.log("world/labels", rr.Points3D(centres, labels=labels, radii=[0.012], colors=[[255, 255, 255]], show_labels=True), static=True, recording=rec)
+    rr.log(
+        "world/labels",
+        rr.Points3D(centres, labels=labels, radii=[0.012], colors=[[255, 255, 255]], show_labels=True),
+        static=True,
+        recording=rec,
+    )
     size = max(0.3, max(u.position_m[0] for u in spec.units) - min(u.position_m[0] for u in spec.units))
-    rr.log("world/axes", rr.Arrows3D(origins=[[0, 0, 0]] * 3, vectors=[[0.5 * size, 0, 0], [0, 0.5 * size, 0], [0, 0, 0.5 * size]], colors=[[230, 60, 60], [60, 200, 60], [70, 120, 255]],
-                                      labels=["x forward", "y left", "z up"], radii=[0.008]), static=True, recording=rec)
-    rr.log("world/mass_centre", rr.Points3D([[0, 0, spec.body.cg_height_m]], labels=["mass centre"], radii=[0.025], colors=[[255, 220, 0]], show_labels=True), static=True, recording=rec)
+    rr.log(
+        "world/axes",
+        rr.Arrows3D(
+            origins=[[0, 0, 0]] * 3,
+            vectors=[[0.5 * size, 0, 0], [0, 0.5 * size, 0], [0, 0, 0.5 * size]],
+            colors=[[230, 60, 60], [60, 200, 60], [70, 120, 255]],
+            labels=["x forward", "y left", "z up"],
+            radii=[0.008],
+        ),
+        static=True,
+        recording=rec,
+    )
+    rr.log(
+        "world/mass_centre",
+        rr.Points3D([[0, 0, spec.body.cg_height_m]], labels=["mass centre"], radii=[0.025], colors=[[255, 220, 0]], show_labels=True),
+        static=True,
+        recording=rec,
+    )
     # Axle lines on the ground, and where they meet.
     lines = axle_lines(spec, steer)
     # Free casters swivel to whatever centre the others set: they do not constrain it.
@@ -78,9 +106,24 @@ def log_vehicle(rec, spec, steer: dict[str, float]) -> None:
     rr.log("world/axle_lines", rr.LineStrips3D(strips, colors=[[200, 200, 200]], radii=[0.003]), static=True, recording=rec)
     if icr is not None:
         ok = miss <= MEET_TOL_M
-        rr.log("world/centre_of_rotation", rr.Points3D([[icr[0], icr[1], 0.01]], labels=["centre of rotation" if ok else f"axles miss by {miss:.3f} m"], radii=[0.03],
-                                                        colors=[[80, 230, 120] if ok else [240, 70, 70]], show_labels=True), static=True, recording=rec)
-    rr.log(Paths.report, rr.TextDocument(layout_text(spec, steer, icr, miss, len(fixing) < len(lines)), media_type=rr.MediaType.MARKDOWN), static=True, recording=rec)
+        rr.log(
+            "world/centre_of_rotation",
+            rr.Points3D(
+                [[icr[0], icr[1], 0.01]],
+                labels=["centre of rotation" if ok else f"axles miss by {miss:.3f} m"],
+                radii=[0.03],
+                colors=[[80, 230, 120] if ok else [240, 70, 70]],
+                show_labels=True,
+            ),
+            static=True,
+            recording=rec,
+        )
+    rr.log(
+        Paths.report,
+        rr.TextDocument(layout_text(spec, steer, icr, miss, len(fixing) < len(lines)), media_type=rr.MediaType.MARKDOWN),
+        static=True,
+        recording=rec,
+    )
 
 
 def blueprint(spec):
@@ -89,8 +132,12 @@ def blueprint(spec):
     position, target = draw.eye(spec)
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name=f"{spec.name}: units, axes, axle lines", line_grid=rrb.LineGrid3D(visible=True, spacing=0.25),
-                              eye_controls=rrb.EyeControls3D(position=position, look_target=target, eye_up=[0, 0, 1])),
+            rrb.Spatial3DView(
+                origin="world",
+                name=f"{spec.name}: units, axes, axle lines",
+                line_grid=rrb.LineGrid3D(visible=True, spacing=0.25),
+                eye_controls=rrb.EyeControls3D(position=position, look_target=target, eye_up=[0, 0, 1]),
+            ),
             rrb.TextDocumentView(origin=Paths.report, name="layout"),
             column_shares=[2.2, 1],
         ),

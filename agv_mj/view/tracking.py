@@ -1,4 +1,7 @@
-"""A tracking run as a Rerun recording: the reference path, both vehicles drawn from the MuJoCo model, their tracked points, errors and currents.
+"""A tracking run as a Rerun recording.
+
+The reference path, both vehicles drawn from the MuJoCo model, their tracked
+points, errors and currents.
 
 Entity paths: :class:`agv_mj.view.draw.Paths`; the path is static, everything
 moving is sent as columns.
@@ -14,18 +17,33 @@ from agv_mj.view.draw import TIMELINE, Paths, colour
 from agv_mj.view.geometry import analytic_states
 
 APPLICATION_ID = "agv-mj"
+
+
 def blueprint(spec, runs: dict):
     import rerun.blueprint as rrb
 
     position, target = draw.eye(spec, (0.0, 0.0))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name="reference path (green), MuJoCo solid, analytic ghost", line_grid=rrb.LineGrid3D(visible=True, spacing=0.5),
-                              eye_controls=rrb.EyeControls3D(position=position, look_target=target, eye_up=[0, 0, 1], tracking_entity=Paths.body(next(iter(runs)), "chassis"))),
+            rrb.Spatial3DView(
+                origin="world",
+                name="reference path (green), MuJoCo solid, analytic ghost",
+                line_grid=rrb.LineGrid3D(visible=True, spacing=0.5),
+                eye_controls=rrb.EyeControls3D(
+                    position=position, look_target=target, eye_up=[0, 0, 1], tracking_entity=Paths.body(next(iter(runs)), "chassis")
+                ),
+            ),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="tracking/cross_track_m", name="cross-track error [m]"),
                 rrb.TimeSeriesView(origin="tracking/heading_error_rad", name="heading error [rad]"),
-                rrb.Tabs(*[rrb.TimeSeriesView(origin=f"tracking/current_A/{u.name}", name=f"{u.name} current [A]") for u in spec.units if u.driven], name="currents"),
+                rrb.Tabs(
+                    *[
+                        rrb.TimeSeriesView(origin=f"tracking/current_A/{u.name}", name=f"{u.name} current [A]")
+                        for u in spec.units
+                        if u.driven
+                    ],
+                    name="currents",
+                ),
             ),
             column_shares=[1.4, 1],
         ),
@@ -52,7 +70,10 @@ def _states(sim, run) -> dict:
     for i, n in enumerate(names):
         trace[f"{n}.steer_rad"] = heading[:, i]
         trace[f"{n}.omega_radps"] = run.omega[:, i]
-    sched = Schedule(duration_s=float(run.time_s[-1]), steer_rad={n: Signal.table(run.time_s, run.steer[:, names.index(n)]) for n in sim.forks.names} if len(run.time_s) > 1 else {})
+    sched = Schedule(
+        duration_s=float(run.time_s[-1]),
+        steer_rad={n: Signal.table(run.time_s, run.steer[:, names.index(n)]) for n in sim.forks.names} if len(run.time_s) > 1 else {},
+    )
     return analytic_states(sim, trace, sched)
 
 
@@ -74,9 +95,16 @@ def log_tracking(vehicle, reference, runs: dict, rec) -> None:
         draw.log_geometry(rec, sim, engine)
         draw.log_motion(rec, sim, engine, {"time_s": run.time_s}, _states(sim, run))
         p3 = np.column_stack([run.point_xy, np.full(len(run.time_s), 0.004)])
-        rr.log(Paths.path(engine), rr.LineStrips3D([p3[:: max(1, len(p3) // 4000)]], colors=[colour(engine, 1.0, 255)], radii=[0.003]), static=True, recording=rec)
+        rr.log(
+            Paths.path(engine),
+            rr.LineStrips3D([p3[:: max(1, len(p3) // 4000)]], colors=[colour(engine, 1.0, 255)], radii=[0.003]),
+            static=True,
+            recording=rec,
+        )
         for q, values in (("cross_track_m", run.cross_track_m), ("heading_error_rad", run.heading_err_rad)):
-            rr.log(Paths.tracked(q, engine), rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]), static=True, recording=rec)
+            rr.log(
+                Paths.tracked(q, engine), rr.SeriesLines(colors=[colour(engine, 1.0, 255)[:3]], names=[engine]), static=True, recording=rec
+            )
             rr.send_columns(Paths.tracked(q, engine), indexes=times, columns=rr.Scalars.columns(scalars=values), recording=rec)
         for i, u in enumerate(spec.units):
             if u.driven:
