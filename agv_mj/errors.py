@@ -5,6 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+def _short(text: str, keep: int = 60) -> str:
+    """A value's text cut to one readable line (a 400-digit integer, a megabyte string)."""
+    text = text.replace("\n", "\\n")
+    return text if len(text) <= keep else f"{text[: keep - 20]}...{text[-12:]} ({len(text)} characters)"
+
+
 @dataclass(frozen=True)
 class Problem:
     """One thing wrong with an input file.
@@ -22,7 +28,7 @@ class Problem:
 
     def __str__(self) -> str:
         where = f"{self.file}: {self.path}" if self.path else self.file
-        val = "" if self.value is None else f" = {self.value!r}"
+        val = "" if self.value is None else f" = {_short(repr(self.value))}"
         text = f"{where}{val}: {self.message}"
         if self.choices:
             text += "; valid choices: " + ", ".join(str(c) for c in self.choices)

@@ -68,7 +68,7 @@ def test_compare_cli_exit_codes_and_outputs(tmp_path, capsys):
         for unit in ("left", "right"):
             assert "rerun.archetypes.Cylinders3D" in archetypes[f"/world/{engine}/{unit}_wheel/{unit}_visual"]
             assert rows[f"/world/{engine}/{unit}_wheel"] == n  # the wheel's pose at every sample
-        assert "rerun.archetypes.Boxes3D" in archetypes[f"/world/{engine}/chassis/chassis_visual"]
+        assert "rerun.archetypes.Boxes3D" in archetypes[f"/world/{engine}/chassis/chassis_box"]
         for kind in ("longitudinal", "lateral", "normal"):
             assert rows[f"/world/{engine}/forces/{kind}"] == n
         assert rows[f"/signals/u_mps/{engine}"] == n

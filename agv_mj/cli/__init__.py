@@ -8,6 +8,7 @@ Ctrl-C exits 130 with one line; a closed pipe ends quietly.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import signal
 import sys
@@ -55,6 +56,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null, so what is still buffered for a reader that is gone (or a full device) is dropped at exit."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no file descriptor (a captured stdout): nothing to drop
+        pass
+
+
 def _terminate(signum, frame):
     raise KeyboardInterrupt
 
@@ -63,7 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate) if hasattr(signal, "SIGTERM") else None
     try:
-        return args.func(args)
+        rc = args.func(args)
+        if sys.stdout is not None:  # None: started with stdout closed; print() then drops what it is given
+            sys.stdout.flush()  # a full stdout (> /dev/full) fails here, inside the handlers below
+        return rc
     except SpecError as e:
         for p in e.problems:
             print(f"error: {p}", file=sys.stderr)
@@ -79,9 +92,13 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         # The reader went away (agv-mj ... | head): stop quietly, without Python's "Exception ignored" at exit.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        _drop_stdout()
         return 141
+    except OSError as e:  # the environment, not agv-mj: a full disk or stdout (> /dev/full), an I/O error
+        if e.errno in (errno.ENOSPC, errno.EIO, errno.EBADF, errno.EROFS, errno.EDQUOT):
+            _drop_stdout()
+        print(f"error: {e.filename or 'the output'}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except Exception as e:  # a bug: one line for the user, the traceback on request
         if os.environ.get("AGV_MJ_DEBUG"):
             raise

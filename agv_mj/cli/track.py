@@ -25,8 +25,8 @@ def run(args) -> int:
     from agv_mj.errors import Problem, SpecError
     from agv_mj.formats.files import atomic_write, check_output, require_outputs
 
-    if args.speed is not None and not (math.isfinite(args.speed) and 0 < args.speed <= 100):
-        raise SpecError([Problem("command line", "--speed", args.speed, "must be a number > 0 and <= 100")])
+    if args.speed is not None and not (math.isfinite(args.speed) and 1e-3 <= args.speed <= 100):
+        raise SpecError([Problem("command line", "--speed", args.speed, "must be a number >= 0.001 and <= 100")])
     inputs = [args.file, args.path]
     require_outputs(
         check_output(args.json, flag="--json", suffixes=(".json",), inputs=inputs),

@@ -31,6 +31,8 @@ class Case:
     description = property(lambda self: self.file.case.description)
     output_dt_s = property(lambda self: self.file.case.output_dt_s)
     model = property(lambda self: self.file.model)
+    model_path = property(lambda self: (self.path.parent / self.file.case.model).resolve())  # the vehicle file (before overrides)
+    overrides = property(lambda self: dict(self.file.overrides))
     analytic = property(lambda self: self.file.analytic)
     mujoco = property(lambda self: self.file.mujoco)
     signals = property(lambda self: self.file.signals)

@@ -125,12 +125,13 @@ class SpeedPlan:
         for end, wait in zip(ends, waits):
             L = end - s
             vp = min(v, math.sqrt(acc * L))  # the peak: a triangle when the piece is short
-            ta = vp / acc
-            tc = (L - vp * ta) / vp
-            phases.append(Phase(t, t + ta, s, 0.0, acc))
-            phases.append(Phase(t + ta, t + ta + tc, s + 0.5 * vp * ta, vp, 0.0))
-            phases.append(Phase(t + ta + tc, t + 2 * ta + tc, end - 0.5 * vp * ta, vp, -acc))
-            t += 2 * ta + tc
+            if vp > 0:  # a piece too short for any speed (L or acc L below the doubles) takes no time
+                ta = vp / acc
+                tc = (L - vp * ta) / vp
+                phases.append(Phase(t, t + ta, s, 0.0, acc))
+                phases.append(Phase(t + ta, t + ta + tc, s + 0.5 * vp * ta, vp, 0.0))
+                phases.append(Phase(t + ta + tc, t + 2 * ta + tc, end - 0.5 * vp * ta, vp, -acc))
+                t += 2 * ta + tc
             if wait > 0:
                 phases.append(Phase(t, t + wait, end, 0.0, 0.0))
                 t += wait

@@ -16,10 +16,12 @@ from agv_mj.analytic.model import ITH
 from agv_mj.analytic.run import model_of
 from agv_mj.control.reference import Reference
 from agv_mj.control.tracker import Gains, Tracker, wrap
+from agv_mj.errors import EngineError
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.vehicle.prepared import prepare
 
 SETTLE_S = 2.0  # the run goes on this long after the reference comes to rest
+MAX_TICKS = 1_000_000  # control periods of one run (10^4 s at 100 Hz): its arrays and its minutes stay bounded
 
 
 @dataclass(kw_only=True)
@@ -81,6 +83,11 @@ def track(
     nstate, n = ctl.model.nstate, vehicle.n
     T = ctl.dt
     k_end = int(round((reference.duration_s + SETTLE_S) / T))
+    if k_end > MAX_TICKS:
+        raise EngineError(
+            f"the path takes {reference.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
+            "raise the speed or the acceleration, or shorten the path"
+        )
     t = np.arange(k_end + 1) * T
     Q = np.zeros((k_end + 1, nstate))
     P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))

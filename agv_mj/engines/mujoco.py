@@ -37,7 +37,7 @@ class MujocoPlant:
     def measure(self) -> Measurement:
         d, g = self.d, lambda k: self.d.sensordata[self.col[k]]
         mujoco.mj_forward(self.m, d)
-        pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_linvel"), g("origin_angvel")
+        pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_velocity"), g("origin_rate")
         w, x, y, z = quat
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))

@@ -53,13 +53,23 @@ def toml_text(doc: dict, header: str = "") -> str:
     return ("\n".join(lines) + "\n\n" if lines else "") + body
 
 
+class OutputError(SpecError):
+    """An output that cannot be written (a full disk, a file system that takes no new files): one line, like bad input."""
+
+
 @contextmanager
 def _temporary_beside(path: Path):
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    except OSError as e:
+        raise OutputError([Problem(str(path), "", None, f"cannot be written there: {e.strerror or e}")]) from None
     os.close(fd)
     tmp = Path(tmp)
     try:
         yield tmp
+    except OSError as e:  # the content could not be written (ENOSPC, EIO, ...): nothing is left behind
+        tmp.unlink(missing_ok=True)
+        raise OutputError([Problem(str(path), "", None, f"cannot be written: {e.strerror or e}")]) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -101,11 +111,19 @@ def check_output(path: str | Path | None, *, flag: str, suffixes: Iterable[str] 
         return [Problem("command line", flag, file, "output suffix is not supported", choices=suffixes)]
     if p.is_dir():
         return [Problem("command line", flag, file, "is a folder; give a file name")]
+    if p.exists() and not p.is_file():
+        return [Problem("command line", flag, file, "is a special file (a device, a pipe or a socket); give a regular file's name")]
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         return [Problem("command line", flag, file, f"the folder {parent} does not exist")]
     if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         return [Problem("command line", flag, file, "cannot be written (permission denied)")]
+    try:  # the place must take a new file (the temporary one beside it): /proc, a read-only mount, a full inode table do not
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        return [Problem("command line", flag, file, f"cannot be written there: {e.strerror or e}")]
     for inp in inputs:
         try:
             if inp is not None and Path(inp).exists() and p.exists() and os.path.samefile(p, inp):

@@ -32,7 +32,7 @@ from agv_mj.formats.declare import Tagged, decl, register_tagged
 class Straight:
     TAG: ClassVar[str] = "straight"
     type: ClassVar[str] = "straight"
-    length_m: float = decl(doc="Length.", gt=0, le=1e4)
+    length_m: float = decl(doc="Length (1 mm to 10 km).", ge=1e-3, le=1e4)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,7 +50,7 @@ class Arc:
 class Clothoid:
     TAG: ClassVar[str] = "clothoid"
     type: ClassVar[str] = "clothoid"
-    length_m: float = decl(doc="Length over which the curvature changes linearly.", gt=0, le=1e4)
+    length_m: float = decl(doc="Length over which the curvature changes linearly (1 mm to 10 km).", ge=1e-3, le=1e4)
     curvature_end_per_m: float = decl(doc="Curvature at the end (the start's is the previous segment's end).", ge=-1e3, le=1e3)
 
 
@@ -67,8 +67,10 @@ class Stop:
 
 @dataclass(frozen=True, kw_only=True)
 class SpeedProfile:
-    cruise_mps: float = decl(doc="Cruise speed.", gt=0, le=100.0)
-    accel_mps2: float = decl(0.05, doc="Acceleration and braking (the speed is a trapezoid in time between rests).", gt=0, le=100.0)
+    cruise_mps: float = decl(doc="Cruise speed (1 mm/s to 100 m/s).", ge=1e-3, le=100.0)
+    accel_mps2: float = decl(
+        0.05, doc="Acceleration and braking (the speed is a trapezoid in time between rests; 1 mm/s^2 to 100 m/s^2).", ge=1e-3, le=100.0
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

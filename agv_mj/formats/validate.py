@@ -63,6 +63,8 @@ def _number(v, d: Decl, path, ctx, integer=False):
     if integer:
         if not isinstance(v, int) or isinstance(v, bool):
             return ctx.add(path, v, "must be an integer")
+        if abs(v) > MAGNITUDE_LIMIT:  # before any float conversion: a huge integer has none
+            return ctx.add(path, v, f"is beyond the magnitudes agv-mj computes with: |value| <= {MAGNITUDE_LIMIT:g}")
         x = v
     else:
         if not _is_number(v):

@@ -36,6 +36,10 @@ UNSUPPORTED_KINDS = {
 }
 
 
+# A unit's name becomes part of MuJoCo names, trace columns (CSV headers), TOML keys and Rerun entity paths.
+UNIT_NAME_PATTERN = r"[A-Za-z_][A-Za-z0-9_-]*"
+
+
 @dataclass(frozen=True, kw_only=True)
 class Body:
     """The main body and the vehicle as a whole. Inertias are about axes through the total-mass centre (the body frame origin)."""
@@ -243,7 +247,13 @@ class Unit:
         },
     )
     kind: Literal["driving", "steering", "driving_steering", "caster"] = decl(doc="What the unit is.")
-    name: str = decl(doc="Unique unit name (used in inputs, traces and load shares).")
+    name: str = decl(
+        doc="Unique unit name: letters, digits, _ and -, starting with a letter or _, at most 64 (it is used in inputs, traces, "
+        "load shares, the MuJoCo model's names and Rerun's entity paths).",
+        pattern=UNIT_NAME_PATTERN,
+        pattern_text="a name of letters, digits, '_' and '-' that starts with a letter or '_'",
+        max_length=64,
+    )
     position_m: tuple[float, float] = decl(doc="(x, y) of joint A in the body frame (joint B, the wheel centre, for a driving unit).")
     radius_m: float = decl(doc="R: wheel radius (1 mm to 10 m).", ge=1e-3, le=10.0)
     mass_kg: float = decl(doc="Mass of the whole unit (wheel, fork, motor).", gt=0)

@@ -167,7 +167,7 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
     chassis.ipos = list(lay.chassis_com_m)
     chassis.inertia = list(lay.chassis_inertia_kgm2)
     chassis.add_geom(
-        name="chassis_visual",
+        name="chassis_box",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=_chassis_half_size(vspec),
         pos=list(lay.chassis_com_m),
@@ -191,7 +191,7 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
         # MuJoCo's full inertia holds the tensor entry -sum(x z dm) = -I_xz.
         sp.fullinertia = [max(ix, 1e-9), ix + izz_s + 1e-9, izz_s + 1e-9, 0.0, -b.roll_yaw_product_kgm2, 0.0]
         sp.add_geom(
-            name="sprung_visual",
+            name="sprung_box",
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[0.15, 0.1, 0.05],
             pos=[0, 0, b.sprung_cg_above_roll_axis_m],

@@ -158,7 +158,7 @@ def trace_from_sensors(
     """
     col = readout.sensor_columns
     g = lambda name: sens[:, col[name]]  # noqa: E731
-    pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_linvel"), g("origin_angvel")
+    pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_velocity"), g("origin_rate")
     w, x, y, z = quat.T
     yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))

@@ -23,7 +23,7 @@ def add_home(s: mujoco.MjSpec, vspec: VehicleSpec) -> None:
 def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
     """The sensors the trace is made from (position and velocity stage only: they do not depend on the solver).
 
-    ``origin_pos``, ``origin_linvel``, ``origin_angvel`` (the body-frame origin,
+    ``origin_pos``, ``origin_velocity``, ``origin_rate`` (the body-frame origin,
     world axes), ``chassis_quat``; per unit ``<unit>_linvel``, ``<unit>_angvel``,
     ``<unit>_axis`` (the wheel body's frame: its centre, its spin axle) and
     ``<unit>_spin`` (the spin joint's rate); ``roll_angle``, ``roll_rate`` at 4 DOF.
@@ -32,8 +32,8 @@ def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
     add = lambda name, typ, objtype, obj: s.add_sensor(name=name, type=typ, objtype=objtype, objname=obj)  # noqa: E731
     add("origin_pos", T.mjSENS_FRAMEPOS, O.mjOBJ_SITE, "origin")
     add("chassis_quat", T.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, "chassis")
-    add("origin_linvel", T.mjSENS_FRAMELINVEL, O.mjOBJ_SITE, "origin")
-    add("origin_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_SITE, "origin")
+    add("origin_velocity", T.mjSENS_FRAMELINVEL, O.mjOBJ_SITE, "origin")
+    add("origin_rate", T.mjSENS_FRAMEANGVEL, O.mjOBJ_SITE, "origin")
     for u in vspec.units:
         add(f"{u.name}_linvel", T.mjSENS_FRAMELINVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")
         add(f"{u.name}_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")

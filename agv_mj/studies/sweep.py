@@ -220,7 +220,7 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
     rows = []
     for i in range(start, stop):
         var = design.variant(i)
-        both = all(i in results[e] for e in ENGINES) and set(engines) == set(ENGINES)
+        both = set(engines) == set(ENGINES) and all(i in results[e] for e in ENGINES)
         if both:
             a, m = results["analytic"][i], results["mujoco"][i]
             dis = float(np.hypot(a["final_X_m"] - m["final_X_m"], a["final_Y_m"] - m["final_Y_m"]))

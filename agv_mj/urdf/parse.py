@@ -120,6 +120,25 @@ def check_tree(file: str, model) -> list[Problem]:
     return []
 
 
+def check_masses(file: str, tree) -> list[Problem]:
+    """Every ``<link><inertial><mass value=...>`` a finite number >= 0 (a negative mass would silently leave the link out)."""
+    out = []
+    for link in tree.getroot().iter("link"):
+        for mass in link.findall("inertial/mass"):
+            text = mass.get("value")
+            if text is None:  # no value attribute (some files write <mass>0.17</mass>): URDF readers take no mass
+                continue
+            try:
+                m = float(text)
+            except (TypeError, ValueError):
+                m = math.nan
+            if not (math.isfinite(m) and m >= 0):
+                out.append(
+                    Problem(file, f"line {mass.sourceline}", text, f"link {link.get('name')!r}: the mass must be a finite number >= 0 kg")
+                )
+    return out
+
+
 def parse_xml(file: str, text: str):
     """The XML tree of ``text`` (blank text dropped, as yourdfpy reads it); malformed XML raises :class:`SpecError` with the line."""
     from lxml import etree
@@ -151,6 +170,9 @@ def read_robot(path: Path, xacro_args: dict | None = None, package_paths: dict |
             raise SpecError(problems)
     elif xacro_args:
         raise SpecError([Problem(file, "--xacro-arg", sorted(xacro_args), "given, but the file is plain URDF (no xacro)")])
+    mass_problems = check_masses(file, tree)
+    if mass_problems:
+        raise SpecError(mass_problems)
     root = tree.getroot()
     etree.strip_tags(root, etree.Comment)  # as yourdfpy.URDF.load does
     try:

@@ -12,6 +12,7 @@ such choice is returned as an assumption, and each unit leaves a
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from agv_mj.urdf.mass import MassProperties
 from agv_mj.urdf.parse import Robot
 from agv_mj.urdf.selfcheck import Target
 
+PLACEHOLDER_MASS_KG = 1e-3  # a unit whose links weigh nothing (the spec needs a mass > 0; a thousandth of a kilogram leaves the dynamics)
 NOISE_M = 5e-4  # offsets below this are taken as zero (and reported)
 
 
@@ -50,6 +52,7 @@ class UnitBuilder:
         self.robot, self.mass, self.ov, self.frame = robot, mass, overlay, frame
         self.defaults = overlay.defaults
         self.assumptions: list[str] = []
+        self._unit_names: dict[str, str] = {}  # URDF joint -> unit name
         self.targets: list[Target] = []
         share = mass.total_kg * 9.81 / n_units
         self.C_default = self.defaults.cornering_coefficient_per_rad * share
@@ -86,16 +89,42 @@ class UnitBuilder:
         o = self._ovr(name)
         return to_doc(o.rolling_resistance) if o is not None and o.rolling_resistance is not None else self.rr
 
+    def _unit_mass(self, name: str, m: float) -> float:
+        """A unit's mass from its links; none (0 or no inertial) gets the placeholder :data:`PLACEHOLDER_MASS_KG`, said."""
+        if m > 0:
+            return m
+        self.assumptions.append(
+            f"{name}: its links have no mass (0 or no <inertial>): the unit gets a placeholder of {PLACEHOLDER_MASS_KG:g} kg"
+        )
+        return PLACEHOLDER_MASS_KG
+
+    def unit_name(self, joint: str) -> str:
+        """The unit name for a URDF joint: the joint's name where it is a valid unit name, else its letters, digits, '_' and '-'
+        (other characters as '_', a leading '_' before a digit), said once among the assumptions."""
+        names = self._unit_names
+        if joint not in names:
+            name = re.sub(r"[^A-Za-z0-9_-]", "_", joint)[:64] or "_"
+            if not re.match(r"[A-Za-z_]", name):
+                name = ("_" + name)[:64]
+            while name in names.values():
+                name = (name[:60] + "_" + str(len(names)))[:64]
+            if name != joint:
+                self.assumptions.append(f"{joint}: named {name!r} as a unit (unit names are letters, digits, '_' and '-')")
+            names[joint] = name
+        return names[joint]
+
     def _target(self, unit: str, ws, angle=0.0) -> None:
         centre = self.frame.point(np.mean([w["centre"] for w in ws], axis=0))
         radius = None if any(w["radius_from_overlay"] for w in ws) else float(np.mean([w["radius"] for w in ws]))
-        self.targets.append(Target(unit, tuple(w["name"] for w in ws), centre, self.frame.direction(ws[0]["axis"]), radius, angle))
+        self.targets.append(
+            Target(self.unit_name(unit), tuple(w["name"] for w in ws), centre, self.frame.direction(ws[0]["axis"]), radius, angle)
+        )
 
     def fixed_wheel(self, w) -> dict:
         r = self.robot
         driven = self._get(w["name"], "driven", (w["joint"].name in r.transmissions) if self.any_trans else True)
         names = set(r.subtree_links(w["link"]))
-        m = max(self.mass.mass_of(names), 1e-3)
+        m = self._unit_mass(w["name"], self.mass.mass_of(names))
         ib = max(self.mass.inertia_about(names, w["centre"], w["axis"]), 1e-6)
         if not driven:
             self.assumptions.append(
@@ -103,7 +132,7 @@ class UnitBuilder:
             )
         self._target(w["name"], [w])
         return {
-            "name": w["name"],
+            "name": self.unit_name(w["name"]),
             "kind": "driving",
             "position_m": self.pos(w["centre"]),
             "radius_m": _r6(w["radius"]),
@@ -124,7 +153,7 @@ class UnitBuilder:
         centre = fr.point(np.mean([w["centre"] for w in ws], axis=0))
         radius = float(np.mean([w["radius"] for w in ws]))
         names = set(r.subtree_links(sj.child))
-        m = max(mp.mass_of(names), 1e-3)
+        m = self._unit_mass(sname, mp.mass_of(names))
         ib = sum(max(mp.inertia_about(set(r.subtree_links(w["link"])), w["centre"], w["axis"]), 1e-6) for w in ws)
         ist = max(mp.inertia_about(names, A_root, [0, 0, 1]), 1e-6)
         h0 = heading_of(fr.direction(ws[0]["axis"]))
@@ -140,7 +169,7 @@ class UnitBuilder:
                 f"{sname}: {len(ws)} wheels on one steering joint (a powered caster module) lumped into one unit at the module centre"
             )
         base = {
-            "name": sname,
+            "name": self.unit_name(sname),
             "position_m": [_r6(A[0]), _r6(A[1])],
             "radius_m": _r6(radius),
             "mass_kg": _r6(m),
@@ -227,7 +256,7 @@ class UnitBuilder:
     def support(self, s) -> dict:
         o = self._ovr(s["name"])
         k = self.defaults.support_friction
-        m = self.mass.mass_of({s["link"]})
+        m = self._unit_mass(s["name"], self.mass.mass_of({s["link"]}))
         inertia = _g6(max(0.5 * max(m, 1e-3) * s["radius"] ** 2, 1e-7))
         side = to_doc(o.side_friction) if o is not None and o.side_friction is not None else {"law": "coulomb", "k_cn": k}
         rolling = to_doc(o.rolling_resistance) if o is not None and o.rolling_resistance is not None else {"model": "constant", "f_r": k}
@@ -235,14 +264,16 @@ class UnitBuilder:
             f"{s['name']}: a fixed {s['kind']} support without swivel, taken as a zero-trail caster with side "
             f"friction {side} and rolling resistance {rolling}"
         )
-        self.targets.append(Target(s["name"], (s["name"],), self.frame.point(s["centre"]), None, s["radius"], 0.0, height=False))
+        self.targets.append(
+            Target(self.unit_name(s["name"]), (s["name"],), self.frame.point(s["centre"]), None, s["radius"], 0.0, height=False)
+        )
         gap = float(self.frame.point(s["centre"])[2]) - s["radius"]
         if abs(gap) > 1e-4:
             self.assumptions.append(
                 f"{s['name']}: its bottom is {gap * 1e3:.3g} mm {'above' if gap > 0 else 'below'} the wheels' ground: taken as touching it"
             )
         return {
-            "name": s["name"],
+            "name": self.unit_name(s["name"]),
             "kind": "caster",
             "position_m": self.pos(s["centre"]),
             "radius_m": _r6(s["radius"]),

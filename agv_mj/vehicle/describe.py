@@ -120,6 +120,7 @@ def describe(spec: VehicleSpec) -> dict:
     pts = loads.contact_points(spec)
     units = []
     for i, (u, f, p) in enumerate(zip(spec.units, F, pts), start=1):
+        psi0 = u.caster.initial_angle_rad if u.kind == "caster" else 0.0
         units.append(
             {
                 "index": i,
@@ -129,6 +130,8 @@ def describe(spec: VehicleSpec) -> dict:
                 "joint_A_m": list(u.position_m),
                 "joint_A_height_m": u.joint_a_height_m,
                 "wheel_centre_m": [float(p[0]), float(p[1]), u.radius_m],
+                "initial_angle_rad": psi0,
+                "wheel_centre_initial_m": [*(float(x) for x in u.wheel_centre_xy(psi0)), u.radius_m],
                 "offset_m": u.offset_m,
                 "radius_m": u.radius_m,
                 "mass_kg": u.mass_kg,
@@ -143,6 +146,10 @@ def describe(spec: VehicleSpec) -> dict:
         "source": spec.source,
         "source_frame": spec.source_frame,
         "counts": counts(spec),
+        "poses": {
+            "wheel_centre_m": "every steering and swivel angle 0: the reference pose, in which the loads are computed",
+            "wheel_centre_initial_m": "each caster at its initial_angle_rad, steered units at 0: the pose every run starts from",
+        },
         "units": units,
         "load": {
             "model": spec.load.model,

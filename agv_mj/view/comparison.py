@@ -96,8 +96,9 @@ def _properties(rec, result) -> None:
     from agv_mj.version import __version__
 
     case = result.case
-    src = case.spec.source
-    sha = hashlib.sha256(open(src, "rb").read()).hexdigest() if src and not src.startswith("<") else ""
+    # The vehicle file the case names (its overrides are recorded beside it: the spec's source then describes both).
+    src = case.model_path
+    sha = hashlib.sha256(src.read_bytes()).hexdigest() if src.is_file() else ""
     rec.send_recording_name(case.name)
     options = json.dumps({"model": asdict(case.model), "analytic": asdict(case.analytic), "mujoco": asdict(case.mujoco)}, default=str)
     rr.send_property(
@@ -107,6 +108,7 @@ def _properties(rec, result) -> None:
             file=str(case.path),
             vehicle=str(src),
             vehicle_sha256=sha,
+            overrides=json.dumps(case.overrides, default=str),
             passed=bool(result.ok),
             agv_mj=__version__,
             mujoco=mujoco.__version__,
