@@ -21,6 +21,7 @@ LAYERS = {
     "agv_mj.control": 5,
     "agv_mj.studies": 6,
     "agv_mj.view": 6,
+    "agv_mj.rl": 6,
     "agv_mj.bench": 7,
     "agv_mj.api": 8,
     "agv_mj.cli": 9,

@@ -36,6 +36,7 @@ def run(args) -> int:
     from agv_mj.analytic.run import model_of
     from agv_mj.api import prepare
     from agv_mj.control.linear import closed_loop_eigenvalues
+    from agv_mj.control.mission import mission_figures
     from agv_mj.control.reference import load_path, reference_of
     from agv_mj.control.run import compare_runs, track
 
@@ -55,14 +56,15 @@ def run(args) -> int:
         m = r.metrics()
         print(
             f"  {e:<8} cross-track RMS {m['cross_track_rms_m'] * 1e3:.3f} mm, max {m['cross_track_max_m'] * 1e3:.3f} mm; "
-            f"heading RMS {m['heading_rms_rad'] * 1e3:.3f} mrad; peak current {m['peak_current_A']:.3g} A"
+            f"heading RMS {m['heading_rms_rad'] * 1e3:.3f} mrad; peak current {m['peak_current_A']:.3g} A; "
+            f"motors drew {mission_figures(r, spec)['mechanical_drawn_J']:.4g} J"
             + ("" if r.time_s[-1] >= ref.duration_s else f"; DIVERGED at t = {r.time_s[-1]:.3g} s")
         )
     out = {
         "vehicle": spec.name,
         "path": path.path.name,
         "cruise_mps": ref.plan.cruise_mps,
-        "engines": {e: r.metrics() for e, r in runs.items()},
+        "engines": {e: {**r.metrics(), "mission": mission_figures(r, spec)} for e, r in runs.items()},
         "closed_loop_eigenvalues_per_s": [[float(x.real), float(x.imag)] for x in lam],
     }
     if len(runs) == 2:

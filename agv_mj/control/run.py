@@ -37,6 +37,7 @@ class TrackRun:
     ref_xy: np.ndarray  # (k, 2) the reference point at each time
     omega: np.ndarray  # (k, n) measured wheel spins
     qpos: np.ndarray | None = None  # (k, nq) MuJoCo's configuration (its runs only)
+    F_z: np.ndarray | None = None  # (k, n) the normal loads the engine's law used
 
     def metrics(self) -> dict:
         e = self.cross_track_m
@@ -91,7 +92,7 @@ def track(
     t = np.arange(k_end + 1) * T
     Q = np.zeros((k_end + 1, nstate))
     P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))
-    S, I, W = np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n))
+    S, I, W, Z = np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.full((k_end + 1, n), np.nan)
     E, H = np.zeros(k_end + 1), np.zeros(k_end + 1)
     config = plant.configuration()
     QP = None if config is None else np.zeros((k_end + 1, len(config)))
@@ -101,6 +102,8 @@ def track(
         meas = plant.measure()
         steer, current = ctl(t[k], meas)
         Q[k], S[k], I[k], W[k] = meas.q, steer, current, meas.omega
+        if meas.F_z is not None:
+            Z[k] = meas.F_z
         if QP is not None:
             QP[k] = plant.configuration()
         P[k] = ctl.point(meas.q)
@@ -125,4 +128,5 @@ def track(
         ref_xy=RP[sl],
         omega=W[sl],
         qpos=None if QP is None else QP[sl],
+        F_z=Z[sl],
     )

@@ -12,7 +12,7 @@ from agv_mj.errors import EngineError
 from agv_mj.formats.options import AnalyticOptions
 from agv_mj.vehicle.prepared import PreparedVehicle
 
-OMEGA_ROW = 4  # compiled outputs: slip, F_lat, F_long, F_z, omega, ...
+FZ_ROW, OMEGA_ROW = 3, 4  # compiled outputs: slip, F_lat, F_long, F_z, omega, ...
 
 
 class AnalyticPlant:
@@ -33,14 +33,17 @@ class AnalyticPlant:
         self.cm = model.compiled
         self.held = compiled.HeldSchedule(model)
         self.options = resolved(model, options)  # the step from the model's stability limit where none is given
-        self.q = model.initial_state()
-        self.steer = np.zeros(model.n)
-        self.current = np.zeros(model.n)
+        self.reset()
+
+    def reset(self) -> None:
+        self.q = self.model.initial_state()
+        self.steer = np.zeros(self.model.n)
+        self.current = np.zeros(self.model.n)
         self.t = 0.0
 
     def measure(self) -> Measurement:
         _, out = compiled.outputs(self.cm, self.q, self.steer, self.current)
-        return Measurement(self.q.copy(), out[OMEGA_ROW].copy())
+        return Measurement(self.q.copy(), out[OMEGA_ROW].copy(), out[FZ_ROW].copy())
 
     def advance(self, steer: np.ndarray, current: np.ndarray, T: float) -> None:
         if np.any(steer != self.steer):

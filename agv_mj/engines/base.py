@@ -29,6 +29,7 @@ class Measurement:
 
     q: np.ndarray
     omega: np.ndarray
+    F_z: np.ndarray | None = None  # the normal loads [N] the engine's wheel law uses at this state
 
 
 class Plant(Protocol):
@@ -38,6 +39,9 @@ class Plant(Protocol):
     t: float
 
     def measure(self) -> Measurement: ...
+
+    def reset(self) -> None:
+        """Back to rest at the origin, time 0 (the compiled model kept)."""
 
     def advance(self, steer: np.ndarray, current: np.ndarray, T: float) -> None:
         """Hold steering angles and currents ``(n,)`` for ``T`` seconds."""

@@ -24,8 +24,7 @@ class MujocoPlant:
     def __init__(self, vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions()):
         self.sim = sim = Simulator(vehicle, options=options)
         self.m = m = sim.model
-        self.d = sim.initial_data()
-        self.t = 0.0
+        self.reset()
         arr = vehicle.arrays
         self.nstate, self.nsw = NBODY + 2 * arr.nsw, arr.nsw
         col = self.col = sim.sensor_columns
@@ -33,6 +32,12 @@ class MujocoPlant:
         self.spin = [col[f"{u.name}_spin"] for u in units]
         jnt = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, s)  # noqa: E731
         self.sw = [(m.jnt_qposadr[jnt(f"{units[i].name}_steer")], m.jnt_dofadr[jnt(f"{units[i].name}_steer")]) for i in arr.sw_idx]
+
+    def reset(self) -> None:
+        self.d = self.sim.initial_data()
+        if self.sim.law is not None:  # the Python law's cached loads start from the static ones, as a run does
+            self.sim.law.F_z = self.sim.law.F_static.copy()
+        self.t = 0.0
 
     def measure(self) -> Measurement:
         d, g = self.d, lambda k: self.d.sensordata[self.col[k]]
@@ -53,7 +58,7 @@ class MujocoPlant:
             q[NBODY + j] = d.qpos[qa]
             q[NBODY + self.nsw + j] = d.qvel[da]
         omega = np.array([float(d.sensordata[s][0]) for s in self.spin])
-        return Measurement(q, omega)
+        return Measurement(q, omega, self.sim.loads(d))
 
     def advance(self, steer: np.ndarray, current: np.ndarray, T: float) -> None:
         self.sim.hold(self.d, steer, current)

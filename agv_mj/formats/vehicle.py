@@ -126,6 +126,8 @@ class Motor:
     back_emf_Vs_per_rad: float | None = decl(None, doc="k_e: back-EMF constant (voltage drive only).", ge=0)
     resistance_ohm: float | None = decl(None, doc="Armature resistance (voltage drive only).", gt=0)
     inductance_H: float | None = decl(None, doc="Armature inductance (voltage drive only).", ge=0)
+    rated_current_A: float | None = decl(None, doc="Continuous (rated) current: the RMS current of a mission is judged against it.", gt=0)
+    peak_current_A: float | None = decl(None, doc="Peak current the drive allows (bounds the Gymnasium action space).", gt=0)
 
     @property
     def voltage_drive(self) -> bool:

@@ -161,6 +161,10 @@ class Simulator:
             d.ctrl[a] = steer[index[name]]
         self.forks.set(self.model, np.array([steer[index[n]] for n in self.forks.names]))
 
+    def loads(self, d: mujoco.MjData) -> np.ndarray:
+        """The normal loads [N] the law uses at this state: the plugin's cache, or the Python law's."""
+        return self.law.F_z.copy() if self.law is not None else d.plugin_state[self.readout.plugin_state].copy()
+
     def stepping(self):
         """Context for :meth:`step`: the Python law installed as MuJoCo's passive callback, or nothing for the plugin."""
         return installed(self.law) if self.law is not None else contextlib.nullcontext()
