@@ -181,7 +181,7 @@ def _digest(trace) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "models").glob("*.toml")))
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "models").glob("*.toml")))  # main's six models
 def test_default_runs_are_bitwise_those_of_main_be9b802(name):
     """Every shipped model's 1 s default run on both engines, bit for bit as main be9b802 gave them (before the prepared vehicle).
 
@@ -201,7 +201,10 @@ def test_parity_runs_are_bitwise_those_of_main_be9b802():
 
     ref = json.loads(DIGESTS.read_text())
     checked = 0
+    shipped_then = {k.split("/")[0] for k in ref if not k.startswith("model_")}  # the cases main had
     for p in sorted((ROOT / "compare").glob("*.toml")):
+        if p.stem not in shipped_then:
+            continue
         r = docs.case_result(p)
         got = {f"{p.stem}/analytic": r.analytic, **{f"{p.stem}/mujoco_h{2**k}": m for k, m in enumerate((r.mujoco, *r.refined))}}
         for n, (a, m) in r.variants.items():

@@ -249,6 +249,42 @@ def regularisation_bias(path: Path) -> Path:
     return _save(fig, path)
 
 
+def steady_roll_rad(spec, a_y):
+    """Quasi-static roll of the sprung mass under lateral acceleration ``a_y`` (eq. 3.14 with p, p', v' = 0; ISO 8855 signs):
+    ``phi = m_s h_s a_y / (C_phi - m_s g h_s)`` with ``a_y = u r``: the body leans out of the turn."""
+    from agv_mj.formats.vehicle import GRAVITY_MPS2
+
+    b = spec.body
+    return (
+        b.sprung_mass_kg
+        * b.sprung_cg_above_roll_axis_m
+        * a_y
+        / (b.roll_stiffness_Nm_per_rad - b.sprung_mass_kg * GRAVITY_MPS2 * b.sprung_cg_above_roll_axis_m)
+    )
+
+
+def roll_figure(result, path: Path) -> Path:
+    """The 4-DOF roll case: roll angle against the quasi-static closed form, roll rate, the lateral acceleration that drives it."""
+    fig, axes = _panels(f"{result.case.name}: sprung-mass roll (4 DOF), analytic vs MuJoCo", 4)
+    a, m = result.analytic, result.mujoco
+    t = a["time_s"]
+    a_y = a["u_mps"] * a["r_radps"]  # steady turning: v' ~ 0
+    _engines(axes[0], t, a["roll_rad"], m["roll_rad"], colour="tab:blue")
+    axes[0].plot(t, steady_roll_rad(result.case.spec, a_y), color="k", lw=0.8, ls=":", label="quasi-static closed form")
+    axes[0].set_ylabel("roll [rad]")
+    _engines(axes[1], t, a["p_radps"], m["p_radps"], colour="tab:green")
+    axes[1].set_ylabel("roll rate p [rad/s]")
+    _engines(axes[2], t, a_y, m["u_mps"] * m["r_radps"], colour="tab:red")
+    axes[2].set_ylabel("u r [m/s^2]")
+    _engines(axes[3], t, a["r_radps"], m["r_radps"], colour="tab:purple")
+    axes[3].set_ylabel("r [rad/s]")
+    for ax in axes:
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
 def write_all(out: str | Path) -> list[Path]:
     """Every figure into ``out`` (created)."""
     from agv_mj.compare.docs import case_result
@@ -258,4 +294,10 @@ def write_all(out: str | Path) -> list[Path]:
     c4 = case_result(CASES / "concic3_4A.toml")
     cur = case_result(CASES / "concic3_currents.toml")
     c2 = case_result(CASES / "concic2_thesis.toml")
-    return [*concic3_figures(out, c4, cur), *concic2_figures(out, c2), regularisation_bias(out / "regularisation_bias.png")]
+    roll = case_result(CASES / "six_wheel_roll.toml")
+    return [
+        *concic3_figures(out, c4, cur),
+        *concic2_figures(out, c2),
+        regularisation_bias(out / "regularisation_bias.png"),
+        roll_figure(roll, out / "six_wheel_roll.png"),
+    ]

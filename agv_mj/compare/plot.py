@@ -19,6 +19,8 @@ def plot_comparison(result, path: str | Path) -> Path:
     spec = result.case.spec
     units = [u.name for u in spec.units]
     panels = [("path", None), ("u_mps", "u [m/s]"), ("v_mps", "v [m/s]"), ("r_radps", "r [rad/s]")]
+    if spec.dof == 4:  # the sprung mass's roll
+        panels += [("roll_rad", "roll [rad]"), ("p_radps", "p [rad/s]")]
     panels += [(f"{u}.slip_rad", f"{u} slip [rad]") for u in units]
     panels += [(f"{u}.F_lat_N", f"{u} F_lat [N]") for u in units]
     panels += [(f"{u}.steer_rad", f"{u} angle [rad]") for u in units if spec.unit(u).kind != "driving"]
