@@ -1,0 +1,90 @@
+"""A Type B column (inclined steering axis, thesis Fig. 2.8, eqs. 2.17-2.18) steered at rest: closed form against MuJoCo.
+
+The column of length L is inclined by lambda in the wheel plane (its lower end
+ahead), the wheel centre offset by d along the wheel plane, perpendicular to
+the column. Steering by delta turns the wheel about the column's axis
+``k = (-sin l, 0, cos l)``; with ``e = (cos l, 0, sin l)`` and ``k x e = y``
+(Rodrigues' rotation, written out here, not taken from agv-mj):
+
+    B - A = -L k + d (cos(delta) e + sin(delta) y)
+          = (L sin l + d cos l cos delta,  d sin delta,  -L cos l + d sin l cos delta)
+    spin axis = cos(delta) y + sin(delta) (k x y) = (-sin delta cos l, cos delta, -sin delta sin l)
+    camber: sin(gamma) = -sin(delta) sin(l);  ground heading: tan(psi) = cos(l) tan(delta)
+
+The analytic engine's planar reading keeps the ground heading and puts the
+contact point at ``A + d_eff (cos psi, sin psi)`` with ``d_eff = d cos l + L sin l``:
+the two differ off zero steering by the amount ``docs/model.md`` tabulates.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from agv_mj.mujoco.simulator import Simulator
+from agv_mj.vehicle.load import parse_spec
+from agv_mj.vehicle.prepared import prepare
+from helpers import driving, steered, vehicle
+
+LAM, D, L = 0.15, 0.02, 0.10
+
+
+def closed_form(delta: float):
+    s, c, sl, cl = math.sin(delta), math.cos(delta), math.sin(LAM), math.cos(LAM)
+    centre = np.array([L * sl + D * cl * c, D * s, -L * cl + D * sl * c])
+    axis = np.array([-s * cl, c, -s * sl])
+    return centre, axis, math.asin(-s * sl), math.atan2(cl * s, c)
+
+
+def planar_contact(delta: float) -> np.ndarray:
+    """The planar reading's contact point from A: the effective offset along the effective heading."""
+    d_eff = D * math.cos(LAM) + L * math.sin(LAM)
+    psi = math.atan2(math.cos(LAM) * math.sin(delta), math.cos(delta))
+    return d_eff * np.array([math.cos(psi), math.sin(psi)])
+
+
+def _sim():
+    units = [
+        steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": D, "column_length_m": L, "inclination_rad": LAM}),
+        driving("l", -0.2, 0.25),
+        driving("r", -0.2, -0.25),
+    ]
+    return Simulator(prepare(parse_spec(vehicle(units))))
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.1, 0.3, -0.6, 1.2, -1.5])
+def test_mujoco_turns_the_wheel_about_the_inclined_axis(delta):
+    sim = _sim()
+    m = sim.model
+    d = sim.initial_data()
+    sim.forks.set(m, np.array([delta]))
+    mujoco.mj_kinematics(m, d)
+    A = d.site_xpos[m.site("f_A").id]
+    wheel = m.body("f_wheel").id
+    B, axis = d.xpos[wheel] - A, d.xmat[wheel].reshape(3, 3)[:, 1]
+    centre, spin, camber, heading = closed_form(delta)
+    np.testing.assert_allclose(B, centre, atol=1e-12)
+    np.testing.assert_allclose(axis, spin, atol=1e-12)
+    assert math.asin(axis[2]) == pytest.approx(camber, abs=1e-12)
+    assert math.atan2(-axis[0], axis[1]) == pytest.approx(heading, abs=1e-12)
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.3, -0.6, 1.2])
+def test_the_planar_reading_keeps_the_heading_and_moves_the_contact_point(delta):
+    """Both engines head the wheel alike; the analytic contact point is the planar reading's, MuJoCo's the exact one."""
+    sim = _sim()
+    arr = sim.vehicle.arrays
+    i = sim.vehicle.names.index("f")
+    psi = float(arr.effective_steer(np.full(arr.n, delta))[i])
+    assert psi == pytest.approx(closed_form(delta)[3], abs=1e-12)
+    c, s = np.cos(np.full((1, 3), psi)), np.sin(np.full((1, 3), psi))
+    ox, oy, _, _ = arr.contact_points(c, s)
+    np.testing.assert_allclose([ox[0, i], oy[0, i]], planar_contact(delta), atol=1e-12)
+    gap = closed_form(delta)[0][:2] - planar_contact(delta)
+    if delta == 0.0:
+        assert np.linalg.norm(gap) < 1e-15
+    else:
+        assert np.linalg.norm(gap) > 1e-4
