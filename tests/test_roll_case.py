@@ -21,8 +21,12 @@ def test_steady_roll_equals_the_closed_form_on_both_engines():
     for tr in (r.analytic, r.mujoco):
         late = tr["time_s"] >= 6.0
         phi = tr["roll_rad"][late]
-        expect = b.sprung_mass_kg * b.sprung_cg_above_roll_axis_m * tr["u_mps"][late] * tr["r_radps"][late] / (
-            b.roll_stiffness_Nm_per_rad - b.sprung_mass_kg * G * b.sprung_cg_above_roll_axis_m
+        expect = (
+            b.sprung_mass_kg
+            * b.sprung_cg_above_roll_axis_m
+            * tr["u_mps"][late]
+            * tr["r_radps"][late]
+            / (b.roll_stiffness_Nm_per_rad - b.sprung_mass_kg * G * b.sprung_cg_above_roll_axis_m)
         )
         assert np.all(phi < -5e-4)  # a right turn (r < 0): the body leans left, out of the turn
         np.testing.assert_allclose(phi, expect, rtol=5e-3)

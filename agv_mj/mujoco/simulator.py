@@ -90,6 +90,7 @@ class Simulator:
         self.drive_act = {u.name: act(f"{u.name}_drive") for u in vspec.units if u.driven}
         self.steer_act = {u.name: act(f"{u.name}_steer") for i, u in enumerate(vspec.units) if u.steered and arr.has_state[i]}
         self.forks = IdealForks(m, vehicle)
+        self._index = {u.name: i for i, u in enumerate(vspec.units)}  # unit name -> its place in per-unit arrays
         jnt = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, s)  # noqa: E731
         self.swivel_qpos = {
             u.name: m.jnt_qposadr[jnt(f"{u.name}_steer")] for i, u in enumerate(vspec.units) if u.kind == "caster" and arr.has_state[i]
@@ -154,7 +155,7 @@ class Simulator:
 
     def hold(self, d: mujoco.MjData, steer: np.ndarray, current: np.ndarray) -> None:
         """Set the controls for the next steps from per-unit arrays ``(n,)`` (spec order): currents, steering angles."""
-        index = {name: i for i, name in enumerate(self.readout.names)}
+        index = self._index
         for name, a in self.drive_act.items():
             d.ctrl[a] = current[index[name]]
         for name, a in self.steer_act.items():
