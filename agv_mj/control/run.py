@@ -62,6 +62,16 @@ def compare_runs(runs: dict) -> dict:
     }
 
 
+def check_length(reference: Reference, T: float) -> None:
+    """Refuse a run of more than :data:`MAX_TICKS` control periods of ``T`` (before anything is built)."""
+    k_end = int(round((reference.duration_s + SETTLE_S) / T))
+    if k_end > MAX_TICKS:
+        raise EngineError(
+            f"the path takes {reference.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
+            "raise the speed or the acceleration, or shorten the path"
+        )
+
+
 def track(
     vehicle,
     reference: Reference,
@@ -78,17 +88,13 @@ def track(
     ``vehicle``: a spec or a prepared vehicle (prepared under ``model``). A
     cross-track error beyond ``diverged_m`` ends the run early (the metrics show it).
     """
+    check_length(reference, 1.0 / gains.rate_hz)
     vehicle = prepare(vehicle, model)
     plant = engines.plant(vehicle, engine=engine, analytic=analytic, mujoco=mujoco)
     ctl = Tracker(model_of(vehicle), reference, gains)
     nstate, n = ctl.model.nstate, vehicle.n
     T = ctl.dt
     k_end = int(round((reference.duration_s + SETTLE_S) / T))
-    if k_end > MAX_TICKS:
-        raise EngineError(
-            f"the path takes {reference.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
-            "raise the speed or the acceleration, or shorten the path"
-        )
     t = np.arange(k_end + 1) * T
     Q = np.zeros((k_end + 1, nstate))
     P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))
