@@ -17,6 +17,7 @@ from __future__ import annotations
 import ctypes as C
 import os
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -294,34 +295,59 @@ def trace_outputs(cm: CompiledModel, cs: CompiledSchedule, t: np.ndarray, Q: np.
     return out
 
 
-def _inputs(cm, steer, current, voltage):
-    n = cm.model.n
-    steer, current = _d(steer).reshape(n), _d(current).reshape(n)
-    if voltage is None:
-        volt, use = np.zeros(n), np.zeros(n, dtype=np.intc)
-    else:
-        v = _d(voltage).reshape(n)
-        use = np.ascontiguousarray(~np.isnan(v), dtype=np.intc)
-        volt = np.where(np.isnan(v), 0.0, v)
-    return steer, current, volt, use
+class _Point:
+    """Reused buffers (and their C pointers) for evaluating one state: a controller asks for thousands a second.
+
+    Made per calling thread (a buffer is never shared between two calls in flight).
+    """
+
+    def __init__(self, cm: CompiledModel):
+        n, k = cm.model.n, cm.model.arr.k
+        self.q, self.steer, self.current = np.empty(cm.nstate), np.empty(n), np.empty(n)
+        self.volt, self.use = np.zeros(n), np.zeros(n, dtype=np.intc)
+        self.acc, self.out, self.dq = np.empty(k), np.empty((NOUT, n)), np.empty(cm.nstate)
+        self.ptr = {
+            name: _ptr(getattr(self, name), _I if name == "use" else _D)
+            for name in ("q", "steer", "current", "volt", "use", "acc", "out", "dq")
+        }
+
+    def load(self, cm, q, steer, current, voltage) -> dict:
+        """Copy one state and its inputs in (voltage: NaN where current drives, as :func:`_inputs`); returns the pointers."""
+        n = cm.model.n
+        self.q[:] = np.reshape(q, cm.nstate)
+        self.steer[:] = np.reshape(steer, n)
+        self.current[:] = np.reshape(current, n)
+        if voltage is None:
+            self.volt[:] = 0.0
+            self.use[:] = 0
+        else:
+            v = np.reshape(np.asarray(voltage, dtype=float), n)
+            self.use[:] = ~np.isnan(v)
+            self.volt[:] = np.where(np.isnan(v), 0.0, v)
+        return self.ptr
+
+
+def _point(cm: CompiledModel) -> _Point:
+    local = cm.__dict__.setdefault("_points", threading.local())
+    if not hasattr(local, "point"):
+        local.point = _Point(cm)
+    return local.point
 
 
 def rhs(cm: CompiledModel, q, steer, current, voltage=None) -> np.ndarray:
     """``dq/dt`` of one state (the reference's conventions: voltage NaN where current drives)."""
-    q = _d(q).reshape(cm.nstate)
-    st, cu, vo, use = _inputs(cm, steer, current, voltage)
-    dq = np.empty(cm.nstate)
-    _check(lib().agv_rhs(cm.ref(), _ptr(q), _ptr(st), _ptr(cu), _ptr(vo), _ptr(use, _I), _ptr(dq)), "rhs")
-    return dq
+    pt = _point(cm)
+    p = pt.load(cm, q, steer, current, voltage)
+    _check(lib().agv_rhs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["dq"]), "rhs")
+    return pt.dq.copy()
 
 
 def outputs(cm: CompiledModel, q, steer, current, voltage=None) -> tuple[np.ndarray, np.ndarray]:
     """``(a, out)``: generalised accelerations ``(k,)`` and per-unit outputs ``(NOUT, n)`` of one state."""
-    q = _d(q).reshape(cm.nstate)
-    st, cu, vo, use = _inputs(cm, steer, current, voltage)
-    acc, out = np.empty(cm.model.arr.k), np.empty((NOUT, cm.model.n))
-    _check(lib().agv_outputs(cm.ref(), _ptr(q), _ptr(st), _ptr(cu), _ptr(vo), _ptr(use, _I), _ptr(acc), _ptr(out)), "outputs")
-    return acc, out
+    pt = _point(cm)
+    p = pt.load(cm, q, steer, current, voltage)
+    _check(lib().agv_outputs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["acc"], p["out"]), "outputs")
+    return pt.acc.copy(), pt.out.copy()
 
 
 def steering_jump(cm: CompiledModel, q, steer_before, steer_after) -> np.ndarray:
