@@ -11,6 +11,7 @@ import pytest
 
 from agv_mj.cli import main
 from agv_mj.errors import SpecError
+from agv_mj.studies import sweep as sweeps
 from agv_mj.studies.run import run_sweep
 from agv_mj.studies.sweep import load_design, timed_task
 
@@ -242,3 +243,57 @@ def test_a_refused_combination_becomes_rows_with_its_reason(tmp_path):
     assert {(r["body.mass_kg"], r["units.front.mass_kg"]) for r in bad} == {(30.0, 20.0)}
     assert all(r["status"].startswith("invalid: ") and np.isnan(r["final_X_m"]) for r in bad)
     assert sum(r["status"] == "ok" for r in rows) == 6
+
+
+# ---------------------------------------------------------------- closed-loop sweeps
+
+
+def closed_loop_file(tmp_path, extra=""):
+    f = tmp_path / "cl.toml"
+    f.write_text(
+        f'[sweep]\nmodel = "{ROOT / "models" / "concic2.toml"}"\nchunk = 2\n[track]\npath = "straight"\n'
+        '[grid]\n"track.speed_mps" = [0.5, 0.8]\n"body.mass_kg" = [60.0, 90.0]\n' + extra
+    )
+    return f
+
+
+def test_closed_loop_sweep_rows_are_track_runs(tmp_path):
+    """Each row is the run agv-mj track makes of that variant (its metrics and mission figures), on each engine."""
+    from agv_mj.control.mission import mission_figures
+    from agv_mj.control.reference import load_path, reference_of
+    from agv_mj.control.run import track
+
+    d = load_design(closed_loop_file(tmp_path))
+    rows = {(r["variant"], r["engine"]): r for r in sweeps.run_task(d, 0, d.n)}
+    assert len(rows) == 8 and all(r["status"] == "ok" for r in rows.values())
+    i = 3  # speed 0.8 m/s, 90 kg
+    spec, _ = d.build(d.variant(i))
+    assert spec.body.mass_kg == 90.0 and d.speed_of(d.variant(i)) == 0.8
+    run = track(spec, reference_of(load_path(ROOT / "paths" / "straight.toml"), 0.8), "mujoco")
+    r = rows[(i, "mujoco")]
+    assert r["cross_track_rms_m"] == run.metrics()["cross_track_rms_m"]
+    assert r["mechanical_drawn_J"] == mission_figures(run, spec)["mechanical_drawn_J"]
+    # Heavier and faster costs more energy per metre (rolling resistance and motor damping).
+    per_m = {v: rows[(v, "analytic")]["mechanical_drawn_per_metre_J_per_m"] for v in range(4)}
+    assert per_m[1] > per_m[0] and per_m[2] > per_m[0]
+
+
+def test_closed_loop_keys_are_checked(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f'[sweep]\nmodel = "{ROOT / "models" / "concic2.toml"}"\n[grid]\n"track.speed_mps" = [0.5]\n')
+    with pytest.raises(SpecError, match=r"grid.track.speed_mps: needs a \[track\] table"):
+        load_design(bad)
+    f = tmp_path / "cl2.toml"
+    f.write_text(closed_loop_file(tmp_path).read_text().replace("[0.5, 0.8]", "[0.5, 500.0]"))
+    with pytest.raises(SpecError, match="must be a speed >= 0.001"):
+        load_design(f)
+    f.write_text(closed_loop_file(tmp_path).read_text().replace('"track.speed_mps"', '"track.speed_mpz"'))
+    with pytest.raises(SpecError, match="is no closed-loop key"):
+        load_design(f)
+
+
+def test_closed_loop_sweep_local_and_ray_give_the_same_rows(tmp_path, ray_cluster):
+    d = load_design(closed_loop_file(tmp_path))
+    local = rows_of(run_sweep(d, tmp_path / "l.parquet").table)
+    remote = rows_of(run_sweep(d, tmp_path / "r.parquet", backend="ray").table)
+    assert len(local) == 8 and remote == local

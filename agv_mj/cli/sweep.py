@@ -50,10 +50,8 @@ def run(args) -> int:
     if args.chunk is not None:
         design = replace(design, file=replace(design.file, sweep=replace(design.file.sweep, chunk=args.chunk)))
     engines = ENGINE_NAMES if args.engine == "both" else (args.engine,)
-    print(
-        f"{design.n} variants x {len(engines)} engine(s), {design.duration_s:g} s each, {len(design.tasks())} tasks "
-        f"of {design.chunk} on {args.backend}"
-    )
+    runs = f"closed loop on {design.track_path.path.name}" if design.track_path is not None else f"{design.duration_s:g} s each"
+    print(f"{design.n} variants x {len(engines)} engine(s), {runs}, {len(design.tasks())} tasks of {design.chunk} on {args.backend}")
     parquet = args.output.endswith(".parquet")
     target = args.output if parquet else args.output + ".parquet"
     res = run_sweep(

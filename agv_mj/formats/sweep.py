@@ -86,10 +86,19 @@ class SweepHeader:
 
 
 @dataclass(frozen=True, kw_only=True)
+class TrackTable:
+    """A closed-loop sweep: every variant follows a path under the shipped controller (``agv-mj track``)."""
+
+    path: str = decl(doc="Path file, relative to the sweep file, or the name of a shipped path (paths/*.toml).")
+    speed_mps: float | None = decl(None, doc="Cruise speed (default: the path's); vary it as the key track.speed_mps.", ge=1e-3, le=100.0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class SweepFile:
     """A sweep."""
 
     sweep: SweepHeader = decl(doc="The vehicle, the run and the task size.")
+    track: TrackTable | None = decl(None, doc="Makes it a closed-loop sweep: the tracking metrics and mission figures are the columns.")
     grid: Mapping[str, Scalars] = decl({}, doc="Parameter path = [values]; every combination is a variant.", max_items=100)
     list: Mapping[str, Scalars] = decl({}, doc="Parameter path = [values]; varied together, row by row (all of one length).", max_items=100)
     random: Mapping[str, Distribution] = decl({}, doc="Parameter path = {dist = ...}; sampled `samples` times with `seed`.", max_items=100)

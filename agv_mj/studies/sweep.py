@@ -21,10 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from agv_mj.control.reference import load_path
 from agv_mj.engines import NAMES, simulate_batch
 from agv_mj.errors import EngineError, Problem, SpecError
 from agv_mj.formats.files import read_toml
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
+from agv_mj.formats.shipped import resolve
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.sweep import LatinHypercube, Normal, SweepFile, Uniform
 from agv_mj.formats.trace import Trace
@@ -55,6 +57,7 @@ class Design:
     keys: tuple[str, ...]
     values: dict  # key -> (n,) array of that parameter's value per variant
     duration_s: float
+    track_path: object = None  # closed-loop sweeps: the PathFile every variant follows
 
     @property
     def n(self) -> int:
@@ -76,6 +79,8 @@ class Design:
         doc = copy.deepcopy(self.base)
         opts = {g: cls() for g, cls in OPTION_GROUPS.items()}
         for k, v in var.items():
+            if k == SPEED_KEY:
+                continue  # the closed loop's speed (speed_of), not the vehicle's
             if k.startswith("options."):
                 _, group, field_name = k.split(".", 2)
                 opts[group] = replace(opts[group], **{field_name: v})
@@ -86,6 +91,13 @@ class Design:
             revalidate(o, f"{self.path}: variant {var}")
         return spec, opts
 
+    def speed_of(self, var: dict) -> float | None:
+        """A closed-loop variant's cruise speed: its own (track.speed_mps), else the [track] table's, else the path's."""
+        return var.get(SPEED_KEY, self.file.track.speed_mps if self.file.track else None)
+
+
+SPEED_KEY = "track.speed_mps"  # the one closed-loop key a sweep can vary
+
 
 def _py(x):
     return x.item() if isinstance(x, np.generic) else x
@@ -95,7 +107,17 @@ def _key_problems(file: str, sf: SweepFile) -> list[Problem]:
     out = []
     for table in ("grid", "list", "random"):
         for k in getattr(sf, table):
-            if k.startswith("options."):
+            if k.startswith("track."):
+                if k != SPEED_KEY:
+                    out.append(Problem(file, f"{table}.{k}", None, "is no closed-loop key", choices=(SPEED_KEY,)))
+                elif sf.track is None:
+                    out.append(Problem(file, f"{table}.{k}", None, "needs a [track] table (path = ...): it varies the closed loop's speed"))
+                else:
+                    vals = [getattr(sf, table)[k]] if table == "random" else list(getattr(sf, table)[k])
+                    bad = [v for v in vals if not isinstance(v, (int, float)) or isinstance(v, bool) or not 1e-3 <= v <= 100]
+                    if table != "random" and bad:
+                        out.append(Problem(file, f"{table}.{k}", bad[0], "must be a speed >= 0.001 and <= 100 m/s"))
+            elif k.startswith("options."):
                 parts = k.split(".")
                 if len(parts) != 3 or parts[1] not in OPTION_GROUPS:
                     out.append(Problem(file, f"{table}.{k}", None, "an option key is options.<group>.<key>", choices=tuple(OPTION_GROUPS)))
@@ -137,8 +159,14 @@ def load_design(path: str | Path) -> Design:
     for k, vals in rand.items():
         values[k] = vals[s]
     keys = tuple(grid_keys) + tuple(sf.list) + tuple(sf.random)
-    sha = hashlib.sha256(path.read_bytes() + Path(model_path).read_bytes()).hexdigest()
-    d = Design(path, sha, model_path, base, sf, keys, values, 0.0)
+    track_path, track_bytes = None, b""
+    if sf.track is not None:
+        local = path.parent / sf.track.path
+        track_file = Path(local if local.exists() else resolve(sf.track.path, "paths"))
+        track_path = load_path(track_file)
+        track_bytes = track_file.read_bytes()
+    sha = hashlib.sha256(path.read_bytes() + Path(model_path).read_bytes() + track_bytes).hexdigest()
+    d = Design(path, sha, model_path, base, sf, keys, values, 0.0, track_path)
     # Each parameter's distinct values (a random one's extremes) on the base vehicle: the field checks, before any run.
     problems = []
     for k in keys:
@@ -191,6 +219,10 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
     cannot run gives rows with ``status`` naming why, not an exception: one
     bad corner does not stop a study.
     """
+    if design.file.track is not None:
+        from agv_mj.studies.closed_loop import run_track_task
+
+        return run_track_task(design, start, stop, engines)
     built, status = {}, {}
     for i in range(start, stop):
         try:
