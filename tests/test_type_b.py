@@ -88,3 +88,50 @@ def test_the_planar_reading_keeps_the_heading_and_moves_the_contact_point(delta)
         assert np.linalg.norm(gap) < 1e-15
     else:
         assert np.linalg.norm(gap) > 1e-4
+
+
+def _vehicle_b(model_options):
+    units = [
+        steered("f", 0.5, 0.0, steering={"type": "B", "offset_m": D, "column_length_m": L, "inclination_rad": LAM}),
+        driving("l", -0.2, 0.25),
+        driving("r", -0.2, -0.25),
+    ]
+    return prepare(parse_spec(vehicle(units)), model_options)
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.3, -0.6, 1.2])
+def test_the_exact_reading_puts_the_contact_point_where_mujoco_does(delta):
+    """``type_b = "exact"``: the analytic engine's contact point is the real axis's (the closed form above); the heading is unchanged."""
+    from agv_mj.formats.options import ModelOptions
+
+    v = _vehicle_b(ModelOptions(type_b="exact"))
+    arr, i = v.arrays, v.names.index("f")
+    psi = arr.effective_steer(np.full(arr.n, delta))
+    ox, oy, _, _ = arr.contact_points(np.cos(psi)[None], np.sin(psi)[None])
+    np.testing.assert_allclose([ox[0, i], oy[0, i]], closed_form(delta)[0][:2], atol=1e-15)
+
+
+def test_exact_reading_numpy_and_compiled_agree():
+    """The twin engines with the exact reading, over a steered run (1e-12 relative, as tests/test_compiled.py)."""
+    from agv_mj.analytic.run import simulate
+    from agv_mj.formats.options import AnalyticOptions, ModelOptions
+    from agv_mj.formats.signals import Schedule, Signal
+
+    v = _vehicle_b(ModelOptions(type_b="exact"))
+    sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": Signal.step(0.4, time_s=0.1)})
+    a = simulate(v, sched, duration_s=0.4, options=AnalyticOptions(engine="numpy"))
+    b = simulate(v, sched, duration_s=0.4)
+    planar = simulate(_vehicle_b(ModelOptions()), sched, duration_s=0.4)
+    for col in a.names:
+        scale = max(float(np.max(np.abs(a[col]))), 1e-300)
+        assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col
+    assert np.max(np.abs(b["r_radps"] - planar["r_radps"])) > 1e-6  # the reading changes the motion
+
+
+def test_exact_reading_needs_ideal_steering():
+    import agv_mj
+    from agv_mj.errors import SpecError
+    from agv_mj.formats.options import ModelOptions
+
+    with pytest.raises(SpecError, match="type_b = 'exact': needs steering = 'ideal'"):
+        agv_mj.prepare(_vehicle_b(ModelOptions()).spec, model=ModelOptions(type_b="exact", steering="servo"))

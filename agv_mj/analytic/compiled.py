@@ -52,6 +52,8 @@ class _Model(C.Structure):
             for f in ("ax", "ay", "d", "c1", "c2", "cos_lam", "R", "C_alpha", "k_cn", "k1", "k2", "K_T", "N", "D", "T_f", "k_e", "R_a")
         ],
         *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
+        ("exact_b", _I),
+        *[(f, _D) for f in ("b_foot", "b_arm")],
     ]
 
 
@@ -185,6 +187,9 @@ class CompiledModel:
             **{f: d(f, getattr(a, f)) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0")},
             P=d("P", P),
             M0=d("M0", a.M0),
+            exact_b=i("exact_b", a.exact_b),
+            b_foot=d("b_foot", a.b_foot),
+            b_arm=d("b_arm", a.b_arm),
         )
         self._keep = keep
         self.nstate = model.nstate

@@ -46,12 +46,30 @@ class ModelOptions:
         doc="distributed: each unit's mass at its wheel centre (a caster's mass swings with it); lumped: all mass in "
         "the main body at the mass centre (the thesis's reading).",
     )
+    type_b: Literal["planar", "exact"] = decl(
+        "planar",
+        cli="--type-b",
+        doc="Type B columns in the analytic engine: planar: the thesis's reading (the effective offset turned about joint A, eqs. "
+        "2.17-2.18); exact: the contact point of the real inclined axis (only the offset d swings, about the column's foot; "
+        "docs/model.md). MuJoCo always turns the real axis. exact needs steering = 'ideal'.",
+    )
     steering: Literal["ideal", "servo"] = decl(
         "ideal",
         cli="--steering",
         doc="ideal: each steered wheel takes the commanded angle at once (the thesis's reading, quasi-static); servo: "
         "a position loop with the steering motor's stall torque, on the steered inertia.",
     )
+
+    def check(self):
+        if self.type_b == "exact" and self.steering != "ideal":
+            return [
+                (
+                    ("type_b",),
+                    self.type_b,
+                    "needs steering = 'ideal' (a servo's steering rate would move the contact point off a rotation about A)",
+                )
+            ]
+        return []
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -92,8 +92,14 @@ static void place(const agv_model* m, Geometry* g, int i, double psi) {
   g->psi[i] = psi;
   g->c[i] = c;
   g->s[i] = s;
-  g->ox[i] = d * (m->c1[i] * c - m->c2[i] * s);
-  g->oy[i] = d * (m->c1[i] * s + m->c2[i] * c);
+  if (m->exact_b[i]) {  // the real inclined axis: the column angle from the heading, tan(psi) = cos(lambda) tan(delta)
+    const double cl = m->cos_lam[i], den = sqrt(cl * cl * c * c + s * s);
+    g->ox[i] = m->b_foot[i] + m->b_arm[i] * cl * (cl * c / den);
+    g->oy[i] = m->b_arm[i] * (s / den);
+  } else {
+    g->ox[i] = d * (m->c1[i] * c - m->c2[i] * s);
+    g->oy[i] = d * (m->c1[i] * s + m->c2[i] * c);
+  }
   g->px[i] = m->ax[i] + g->ox[i];
   g->py[i] = m->ay[i] + g->oy[i];
 }

@@ -37,6 +37,8 @@ typedef struct {
   const double *F_static, *psi0;
   const double* P;   // load transfer matrix, n x 2 row-major
   const double* M0;  // constant part of the mass matrix, k x k row-major
+  const int* exact_b;                    // Type B read exactly: the offset b_arm swings about the column's foot b_foot ahead of A
+  const double *b_foot, *b_arm;
 } agv_model;
 
 // An input signal (agv_mj/formats/signals.py): p holds the shape's numbers.

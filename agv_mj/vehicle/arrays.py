@@ -57,6 +57,10 @@ class VehicleArrays:
         self.c1 = np.zeros(n)
         self.c2 = np.zeros(n)
         self.cos_lam = np.ones(n)
+        # Type B read exactly (options.type_b = "exact"): the column's foot L sin(lambda) ahead of A, the offset d swinging about it.
+        self.exact_b = np.zeros(n, dtype=bool)
+        self.b_foot = np.zeros(n)
+        self.b_arm = np.zeros(n)
         for i, u in enumerate(us):
             if u.kind == "caster":
                 self.c1[i] = -1.0
@@ -65,6 +69,10 @@ class VehicleArrays:
             elif u.steering is not None:
                 self.c1[i] = 1.0
                 self.cos_lam[i] = np.cos(u.steering.inclination_rad)
+                if options.type_b == "exact":
+                    self.exact_b[i] = True
+                    self.b_foot[i] = u.steering.column_length_m * np.sin(u.steering.inclination_rad)
+                    self.b_arm[i] = u.steering.offset_m
         self._laws(us)
         self._angles(us, options)
         self._masses(spec, options)
@@ -185,4 +193,10 @@ class VehicleArrays:
         """Offset ``(ox, oy)`` of the wheel centre (and contact point) from joint A and the point ``(px, py)``, for headings ``(c, s)``."""
         ox = self.d * (self.c1 * c - self.c2 * s)
         oy = self.d * (self.c1 * s + self.c2 * c)
+        if self.exact_b.any():  # the real inclined axis: column angle delta from the heading, tan(psi) = cos(lambda) tan(delta)
+            e = self.exact_b
+            cl = self.cos_lam
+            den = np.sqrt(cl * cl * c * c + s * s)
+            ox = np.where(e, self.b_foot + self.b_arm * cl * (cl * c / den), ox)
+            oy = np.where(e, self.b_arm * (s / den), oy)
         return ox, oy, self.ax + ox, self.ay + oy
