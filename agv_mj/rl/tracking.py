@@ -32,7 +32,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agv_mj import engines
-from agv_mj.analytic.model import IR, ITH, IU, IV
+from agv_mj.analytic.model import IR, ITH, IU, IV, NBODY
 from agv_mj.analytic.run import model_of
 from agv_mj.control.reference import load_path, reference_of
 from agv_mj.control.run import SETTLE_S
@@ -109,7 +109,7 @@ class PathTrackingEnv(gym.Env):
         m = self.measurement = self.plant.measure()
         q = m.q
         e_x, e_y, e_th, r = self.errors(q, self.k * self.dt)
-        heading = self.model.arr.headings(np.zeros((1, self.vehicle.n)), q[None, 8 : 8 + self.model.nsw])[0]
+        heading = self.model.arr.headings(np.zeros((1, self.vehicle.n)), q[None, NBODY : NBODY + self.model.nsw])[0]
         return np.array([e_x, e_y, e_th, q[IU], q[IV], q[IR], r["speed"], r["yaw_rate"], *m.omega, *heading], dtype=np.float64)
 
     # ------------------------------------------------------------ gymnasium
