@@ -193,6 +193,7 @@ class CompiledModel:
         )
         self._keep = keep
         self.nstate = model.nstate
+        self.points = threading.local()  # per thread: the reused buffers of one-state evaluations (_Point)
 
     def ref(self):
         return C.byref(self.struct)
@@ -333,7 +334,7 @@ class _Point:
 
 
 def _point(cm: CompiledModel) -> _Point:
-    local = cm.__dict__.setdefault("_points", threading.local())
+    local = cm.points
     if not hasattr(local, "point"):
         local.point = _Point(cm)
     return local.point

@@ -52,21 +52,22 @@ def run(args) -> int:
     print(
         "closed-loop eigenvalues at cruise (analytic model, 1/s): " + ", ".join(_c(x) for x in lam[:6]) + (" ..." if len(lam) > 6 else "")
     )
-    runs = {}
+    runs, missions = {}, {}
     for e in engines:
         runs[e] = r = track(vehicle, ref, e)
+        missions[e] = mission_figures(r, spec)
         m = r.metrics()
         print(
             f"  {e:<8} cross-track RMS {m['cross_track_rms_m'] * 1e3:.3f} mm, max {m['cross_track_max_m'] * 1e3:.3f} mm; "
             f"heading RMS {m['heading_rms_rad'] * 1e3:.3f} mrad; peak current {m['peak_current_A']:.3g} A; "
-            f"motors drew {mission_figures(r, spec)['mechanical_drawn_J']:.4g} J"
+            f"motors drew {missions[e]['mechanical_drawn_J']:.4g} J"
             + ("" if r.time_s[-1] >= ref.duration_s else f"; DIVERGED at t = {r.time_s[-1]:.3g} s")
         )
     out = {
         "vehicle": spec.name,
         "path": path.path.name,
         "cruise_mps": ref.plan.cruise_mps,
-        "engines": {e: {**r.metrics(), "mission": mission_figures(r, spec)} for e, r in runs.items()},
+        "engines": {e: {**r.metrics(), "mission": missions[e]} for e, r in runs.items()},
         "closed_loop_eigenvalues_per_s": [[float(x.real), float(x.imag)] for x in lam],
     }
     if len(runs) == 2:

@@ -105,15 +105,17 @@ class Tracker:
         th = q[ITH]
         return q[IX] + math.cos(th) * self.inv.x_P, q[IY] + math.sin(th) * self.inv.x_P
 
-    def __call__(self, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
-        q = m.q
-        self.last_ref = r = self.ref.at(t)  # kept for the caller's metrics
+    def errors(self, q, r: dict) -> tuple[float, float, float]:
+        """The tracked point's errors ``(e_x, e_y)`` in the body frame and the heading error, against the reference sample ``r``."""
         px, py = self.point(q)
         th = q[ITH]
         dx, dy = r["x"] - px, r["y"] - py
-        e_x = math.cos(th) * dx + math.sin(th) * dy
-        e_y = -math.sin(th) * dx + math.cos(th) * dy
-        e_th = wrap(r["heading"] - th)
+        return math.cos(th) * dx + math.sin(th) * dy, -math.sin(th) * dx + math.cos(th) * dy, wrap(r["heading"] - th)
+
+    def __call__(self, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        q = m.q
+        self.last_ref = r = self.ref.at(t)  # kept for the caller's metrics
+        e_x, e_y, e_th = self.errors(q, r)
         v_r, w_r = r["speed"], r["yaw_rate"]
         v_c = v_r * math.cos(e_th) + self.g.k_x_per_s * e_x
         self.e_y_int += e_y * self.dt * (v_r > 0)

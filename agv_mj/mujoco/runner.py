@@ -111,6 +111,10 @@ class Readout:
                 cur[:, i] = c
         return cur
 
+    def loads(self, d: mujoco.MjData, law: WheelLaw | None) -> np.ndarray:
+        """The normal loads [N] the law uses at data ``d``: the Python law's cache, else the plugin's state."""
+        return law.F_z.copy() if law is not None else d.plugin_state[self.plugin_state].copy()
+
     def state_loads(self, state: np.ndarray) -> np.ndarray:
         """The cached normal loads (the plugin's state) inside full physics state vectors."""
         return state[..., self.plugin_offset + self.plugin_state]
@@ -337,7 +341,7 @@ def run_reference(
         forks.set(m, ideal[j * per_out])
         mujoco.mj_forward(m, d)
         out.sens[j] = d.sensordata
-        out.F_z[j] = law.F_z.copy() if law is not None else d.plugin_state[readout.plugin_state].copy()
+        out.F_z[j] = readout.loads(d, law)
         out.qpos[j] = d.qpos
 
     with installed(law) if law is not None else contextlib.nullcontext():

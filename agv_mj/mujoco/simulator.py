@@ -164,7 +164,7 @@ class Simulator:
 
     def loads(self, d: mujoco.MjData) -> np.ndarray:
         """The normal loads [N] the law uses at this state: the plugin's cache, or the Python law's."""
-        return self.law.F_z.copy() if self.law is not None else d.plugin_state[self.readout.plugin_state].copy()
+        return self.readout.loads(d, self.law)
 
     def stepping(self):
         """Context for :meth:`step`: the Python law installed as MuJoCo's passive callback, or nothing for the plugin."""

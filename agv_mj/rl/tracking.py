@@ -32,11 +32,11 @@ import numpy as np
 from gymnasium import spaces
 
 from agv_mj import engines
-from agv_mj.analytic.model import IR, ITH, IU, IV, NBODY
+from agv_mj.analytic.model import IR, IU, IV, NBODY
 from agv_mj.analytic.run import model_of
 from agv_mj.control.reference import load_path, reference_of
 from agv_mj.control.run import SETTLE_S
-from agv_mj.control.tracker import Gains, Tracker, wrap
+from agv_mj.control.tracker import Gains, Tracker
 from agv_mj.formats.shipped import resolve
 from agv_mj.vehicle.load import load_spec
 from agv_mj.vehicle.prepared import prepare
@@ -98,12 +98,7 @@ class PathTrackingEnv(gym.Env):
 
     def errors(self, q: np.ndarray, t: float) -> tuple[float, float, float, dict]:
         r = self.reference.at(t)
-        px, py = self.tracker.point(q)
-        th = q[ITH]
-        dx, dy = r["x"] - px, r["y"] - py
-        e_x = math.cos(th) * dx + math.sin(th) * dy
-        e_y = -math.sin(th) * dx + math.cos(th) * dy
-        return e_x, e_y, wrap(r["heading"] - th), r
+        return (*self.tracker.errors(q, r), r)
 
     def _observe(self) -> np.ndarray:
         m = self.measurement = self.plant.measure()
