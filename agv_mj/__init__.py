@@ -11,7 +11,7 @@ they need when called (``docs/api.md``)::
 
 from agv_mj.version import __version__
 
-_API = ("load_vehicle", "load_case", "prepare", "simulate", "compare", "build_mujoco", "mjcf")
+_API = ("load_vehicle", "load_case", "prepare", "simulate", "compare", "build_mujoco", "mjcf", "derive_equations")
 _TYPES = {
     "Schedule": "agv_mj.formats.signals",
     "Signal": "agv_mj.formats.signals",

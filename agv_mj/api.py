@@ -93,3 +93,17 @@ def mjcf(
     from agv_mj.mujoco.export import mjcf_files
 
     return mjcf_files(prepare(vehicle, model=model), mujoco or MujocoOptions(), force_law=force_law)
+
+
+def derive_equations(vehicle, *, model: ModelOptions | None = None):
+    """The vehicle's equations of motion derived symbolically (``agv-mj equations``; ``docs/equations.md``).
+
+    Returns a :class:`agv_mj.equations.records.Derivation`: ``.steps`` (the
+    thesis's chapter-4 steps, each equation with its label), ``.A``, ``.B``,
+    ``.D`` (``A a_Q = B + D``), ``.values`` (the parameters' numbers),
+    ``.tally`` (Table 4.2). :class:`agv_mj.equations.generate.GeneratedModel`
+    turns it into code, :mod:`agv_mj.equations.render` prints it.
+    """
+    from agv_mj.equations.derive import derive
+
+    return derive(prepare(vehicle, model=model))

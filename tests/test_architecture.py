@@ -14,6 +14,7 @@ LAYERS = {
     "agv_mj.formats": 1,
     "agv_mj.vehicle": 2,
     "agv_mj.analytic": 3,
+    "agv_mj.equations": 3,
     "agv_mj.mujoco": 3,
     "agv_mj.urdf": 3,
     "agv_mj.engines": 4,

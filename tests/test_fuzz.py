@@ -292,7 +292,7 @@ def _write(tmp: Path, name: str, doc: dict) -> Path:
 
 
 VEHICLES = sorted((ROOT / "models").glob("*.toml"))
-VEHICLE_COMMANDS = ["describe", "describe_json", "simulate_analytic", "simulate_mujoco", "mjcf", "init_case", "view"]
+VEHICLE_COMMANDS = ["describe", "describe_json", "simulate_analytic", "simulate_mujoco", "mjcf", "init_case", "view", "equations"]
 
 
 @FUZZ
@@ -308,6 +308,7 @@ def test_vehicle_files(tmp_path_factory, data, base, command, place):
         "mjcf": ["mjcf", str(f), "-o", output(tmp, place, ".xml")],
         "init_case": ["init-case", str(f), "-o", output(tmp, place, ".toml"), "--duration", "0.1"],
         "view": ["view", str(f), "--save", output(tmp, place, ".rrd")],
+        "equations": ["equations", str(f), "--format", "json", "--numeric", "-o", output(tmp, place, ".json")],
     }[command]
     run_clean(argv, tmp, closed_stdout=place == "closed_stdout")
 

@@ -22,6 +22,7 @@ EXIT_INTERNAL = 3
 COMMANDS = (
     "models",
     "describe",
+    "equations",
     "simulate",
     "mjcf",
     "compare",

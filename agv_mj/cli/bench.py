@@ -6,7 +6,9 @@ from __future__ import annotations
 def register(sub) -> None:
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
     b.add_argument(
-        "what", choices=["analytic", "mujoco", "sweep"], help="what to measure: an engine, or sweeps on Ray (needs the ray extra)"
+        "what",
+        choices=["analytic", "mujoco", "sweep", "equations"],
+        help="what to measure: an engine, sweeps on Ray (needs the ray extra), or deriving the equations (agv-mj equations)",
     )
     b.add_argument(
         "--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)"
@@ -55,4 +57,10 @@ def _mujoco(args) -> None:
         bm.comparer()
 
 
-BENCHES = {"analytic": _analytic, "mujoco": _mujoco, "sweep": _sweep}  # what `agv-mj bench WHAT` measures
+def _equations(args) -> None:
+    from agv_mj.bench.equations import equations_bench
+
+    equations_bench(args.file, batch=args.batch)
+
+
+BENCHES = {"analytic": _analytic, "mujoco": _mujoco, "sweep": _sweep, "equations": _equations}  # what `agv-mj bench WHAT` measures

@@ -18,6 +18,8 @@ V_EPS_MPS = 0.05
 
 # The engines by name (the registry, agv_mj.engines, holds one per name; the option groups below are theirs).
 ENGINE_NAMES = ("analytic", "mujoco")
+# What `agv-mj equations --format` writes (agv_mj.equations.render).
+EQUATION_FORMATS = ("markdown", "latex", "json", "python")
 
 
 @dataclass(frozen=True, kw_only=True)

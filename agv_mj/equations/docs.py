@@ -1,0 +1,52 @@
+"""Generated blocks of ``docs/equations.md``: the errata table and every shipped vehicle's tally and totals."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from agv_mj.equations.errata import ERRATA
+from agv_mj.formats import shipped
+
+
+def errata() -> str:
+    rows = ["| equations | printed | used | why |", "| --- | --- | --- | --- |"]
+    rows += [f"| {e.equations} | `{e.printed}` | `{e.corrected}` | {e.why} |" for e in ERRATA]
+    return "\n".join(rows) + "\n"
+
+
+def _derivations():
+    from agv_mj.equations.derive import derive
+    from agv_mj.vehicle.load import load_spec
+
+    return [(p.stem, derive(load_spec(p))) for p in shipped.files("models")]
+
+
+def tallies() -> str:
+    """Table 4.2's counts for every shipped vehicle (as shipped: its DOF, loads and readings)."""
+    rows = [
+        "| vehicle | n | n_d, n_s, n_ds, n_c | N_var | DOF | N_R | ODE order | state | free accelerations |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for stem, d in _derivations():
+        t = d.tally
+        rows.append(
+            f"| `{stem}` | {t['n']} | {t['n_d']}, {t['n_s']}, {t['n_ds']}, {t['n_c']} | {t['N_var']} | {t['dof']} | {t['N_R']} | "
+            f"{t['ode_order']} | {len(d.states)} | {len(d.free)} |"
+        )
+    return "\n".join(rows) + "\n"
+
+
+def totals() -> str:
+    """Sum X, Sum Y and Sum N of every shipped vehicle in its units' force components, with its geometry (eqs. 4.23-4.26)."""
+    from agv_mj.equations.render import numeric
+
+    out = []
+    for stem, d in _derivations():
+        out += [f"**`{stem}`** ({d.name})", ""]
+        for name in ("Sum_X", "Sum_Y", "Sum_N"):
+            s = d.sym.by_name(name)
+            keep = {x for x, _ in d.chain() if x.name.split("_")[0] in ("X", "Y")}
+            e = numeric(d, d.eliminated(d.defined(name), keep=keep))
+            e = sp.collect(sp.expand(e), sorted(keep, key=lambda x: x.name))
+            out += ["$$", f"{d.sym.latex[s]} = {sp.latex(e, symbol_names=d.sym.latex)}", "$$", ""]
+    return "\n".join(out)

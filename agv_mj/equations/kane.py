@@ -1,0 +1,99 @@
+"""Kane's generalised inertia forces of the vehicle's bodies, from their positions (the ``A`` and ``D`` of a derivation).
+
+A mixin of :class:`agv_mj.equations.derive._Deriver`: for each body of the
+mass layout the velocity is written from the body's position, differentiated
+in time (unit angles that are states move; ideal steering angles are held,
+the thesis's quasi-static reading), and ``F*_k = -sum m a . dV/dw_k - sum I
+Omega' dOmega/dw_k``; ``A = -dF*/dw'`` and ``D = F*`` at ``w' = 0``. The
+sprung mass's roll terms are the thesis's eq. 4.27 in ISO 8855.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+
+class KaneInertia:
+    # -------------------------------------------------------------- inertia
+
+    def _ddt(self, e):
+        """Time derivative of an expression of the speeds and unit angles (ideal steering angles held: quasi-static)."""
+        out = sum((sp.diff(e, w) * wd for w, wd in zip(self.speeds, self.accels)), sp.Integer(0))
+        out += sum((sp.diff(e, ang) * r for ang, r in zip(self.sw_angles, self.sw_rates)), sp.Integer(0))
+        return out
+
+    def inertia(self) -> tuple[sp.Matrix, sp.Matrix]:
+        """Kane's generalised inertia forces ``F* = -(A w' - D)`` of the vehicle's bodies, from their positions."""
+        a, S = self.arr, self.S
+        ws, k = self.speeds, len(self.speeds)
+        subs_v = {self.v: self.vv, self.p: self.pp}
+        Fstar = [sp.Integer(0)] * k
+
+        def point(mass, px, py, omega_extra=0):
+            # A point fixed to the body or moved by the unit angles: velocity in body axes, then acceleration.
+            Vx = (self.u - self.g * py + self._ddt_pos(px)).xreplace(subs_v)
+            Vy = (self.vv + self.g * px + self._ddt_pos(py)).xreplace(subs_v)
+            ax = self._ddt(Vx) - self.g * Vy
+            ay = self._ddt(Vy) + self.g * Vx
+            for kk, w in enumerate(ws):
+                Fstar[kk] -= mass * (ax * sp.diff(Vx, w) + ay * sp.diff(Vy, w))
+
+        def rotor(inertia, Omega):
+            Od = self._ddt(Omega)
+            for kk, w in enumerate(ws):
+                Fstar[kk] -= inertia * Od * sp.diff(Omega, w)
+
+        # The rigid part: mass m_R with first moment S_R about the origin and yaw inertia I_R about it.
+        mR = self.par("m_R", "m_{R}", a.m_R, positive=True)
+        Sx = self.par("S_Rx", "S_{R_x}", a.S_R[0])
+        Sy = self.par("S_Ry", "S_{R_y}", a.S_R[1])
+        IR = self.par("I_R", "I_{R}", a.I_R)
+        point(mR, Sx / mR, Sy / mR)
+        rotor(IR - (Sx**2 + Sy**2) / mR, self.g)
+        for i, u in enumerate(self.spec.units):
+            if u.kind != "driving":
+                if a.m_w[i]:
+                    mw = self.upar("m_w", "m_{w_{{i}}}", i, a.m_w[i])
+                    point(mw, self._pos(i)[0], self._pos(i)[1])
+                Iz = self.upar("I_z", "I_{z_{{i}}}", i, a.izz_u[i])
+                rotor(Iz, self.g + self.rate[i])
+            if a.k_spin[i]:
+                R = self.S.by_name(f"R_{i + 1}")
+                IB = self.upar("I_B", "I_{B_{{i}}}", i, a.I_B[i])
+                Is = IB + (self.upar("J", "J_{{i}}", i, a.J[i]) * self.S.by_name(f"N_{i + 1}") ** 2 if a.is_driven[i] else 0)
+                rotor(Is, self._explicit_vl(i).xreplace(subs_v) / R)
+        if self.spec.dof == 4:  # the sprung mass on its roll axis, thesis eq. 4.27 in ISO 8855
+            ms, hs = S.by_name("m_s"), S.by_name("h_s")
+            Ix = self.par("I_x", "I_{x}", a.Ix)
+            Ixz = self.par("I_xz", "I_{xz}", a.Ixz)
+            ud, vd, pd, gd = self.accels[:4]
+            Fstar[0] += -ms * hs * self.g * self.p
+            Fstar[1] += ms * hs * pd
+            Fstar[2] += -(Ix * pd - ms * hs * (vd + self.g * self.u) - Ixz * gd)
+            Fstar[3] += Ixz * pd
+        A = sp.Matrix(k, k, lambda r, c: sp.factor_terms(sp.expand(-sp.diff(Fstar[r], self.accels[c]))))
+        zero = {x: 0 for x in self.accels}
+        D = sp.Matrix([sp.factor_terms(sp.expand(f.xreplace(zero))) for f in Fstar])
+        return A, D
+
+    def _pos(self, i):
+        """A unit's wheel centre as an explicit function of its angle (for Kane's partial velocities)."""
+        xa, ya = self.S.by_name(f"x_a_{i + 1}"), self.S.by_name(f"y_a_{i + 1}")
+        return xa + self._explicit(self.ox[i]), ya + self._explicit(self.oy[i])
+
+    def _explicit(self, e):
+        """``e`` with the step-1 intermediates (effective angles and offsets) written out."""
+        return e.xreplace(self._defs).xreplace(self._defs)
+
+    def _ddt_pos(self, e):
+        """The rate of a position that moves only with the unit angles that are states."""
+        return sum((sp.diff(e, ang) * r for ang, r in zip(self.sw_angles, self.sw_rates)), sp.Integer(0))
+
+    def _explicit_vl(self, i):
+        px, py = self._pos(i)
+        c, s = sp.cos(self._explicit(self.head[i])), sp.sin(self._explicit(self.head[i]))
+        vx = self.u - self.g * py + self._ddt_pos(px)
+        vy = self.v + self.g * px + self._ddt_pos(py)
+        return c * vx + s * vy
+
+    # ----------------------------------------------------------- equations

@@ -1,0 +1,193 @@
+"""A derivation printed: Markdown (math for a code host), LaTeX (a document that compiles), JSON (expressions for other tools).
+
+JSON grammar: every expression is given twice, ``"expr"`` in sympy's string
+form (Python syntax; functions ``sin cos tan atan atan2 sqrt Abs sign Max Min``
+and the regularised ``sgn_eps(x, eps)`` and ``abs_eps(x, eps)`` of
+:mod:`agv_mj.equations.functions`, ``_smooth`` suffixed under the smooth
+law) and ``"srepr"`` (sympy's exact tree, read back by :func:`read_expr`).
+"""
+
+from __future__ import annotations
+
+import json
+
+import sympy as sp
+
+from agv_mj.equations import functions as fn
+from agv_mj.equations.derive import Derivation, Step
+from agv_mj.formats.options import EQUATION_FORMATS
+
+FORMATS = EQUATION_FORMATS
+
+
+def numeric(d: Derivation, expr):
+    """``expr`` with every parameter replaced by its number (0 and whole numbers exactly)."""
+    sub = {}
+    for s, v in d.values.items():
+        if s in d.loads and d.load_law:
+            continue
+        sub[s] = sp.Integer(int(v)) if float(v).is_integer() and abs(v) < 1e15 else sp.Float(v)
+    return sp.sympify(expr).xreplace(sub)
+
+
+def read_expr(srepr: str):
+    """An expression from its JSON ``srepr`` (sympy's tree, with agv-mj's regularised functions)."""
+    names = {k: getattr(sp, k) for k in dir(sp) if not k.startswith("_")}
+    names.update({k: getattr(fn, k) for k in ("sgn_eps", "sgn_eps_smooth", "abs_eps", "abs_eps_smooth")})
+    return eval(srepr, {"__builtins__": {}}, names)  # noqa: S307 - sympy's own srepr grammar, names restricted
+
+
+def _items(d: Derivation, num: bool, digits: int | None = None):
+    """Each step's equations, then the equations of motion's entries, then the loads and the kinematics."""
+    known: dict = {}  # --numeric: intermediates that came out as numbers are carried into what follows
+
+    def f(e):
+        if not num:
+            return e
+        e = numeric(d, e).xreplace(known)
+        return sp.N(e, digits) if digits else e
+
+    for st in d.steps:
+        rows = []
+        for e in st.equations:
+            rhs = f(e.rhs)
+            if num and rhs.is_number and e.code:
+                known[e.lhs] = rhs
+            rows.append((e.lhs, rhs, e.label, e.note))
+        yield st, rows
+    names = [w.name for w in d.speeds]
+    acc0 = {a: 0 for a in d.accels}
+    rows = []
+    for r in d.free:
+        lhs = sp.Add(*[f(d.A[r, c]) * d.accels[c] for c in d.free])
+        rows.append((lhs, f((d.B[r] + d.D[r]).xreplace(acc0)), "4.28", f"equation of {names[r]}"))
+    yield Step("7", f"Equations of motion A a_Q = B + D in the {len(d.free)} free accelerations (eq. 4.28-4.29)"), rows
+    if d.load_law:
+        yield Step("C", "Dynamic normal loads (app. C)"), [(z, f(e), "C.x", "") for z, e in zip(d.loads, d.load_law)]
+    yield Step("8", "Kinematics (eq. 4.30)"), [(e.lhs, e.rhs, e.label, "") for e in d.kinematics]
+
+
+def _tally_lines(d: Derivation) -> list[str]:
+    t = d.tally
+    out = [
+        "| quantity | value |",
+        "| --- | --- |",
+        f"| units n = n_d + n_s + n_ds + n_c | {t['n']} = {t['n_d']} + {t['n_s']} + {t['n_ds']} + {t['n_c']} |",
+        f"| N_var = n_d + n_s + 2 n_ds | {t['N_var']} |",
+        f"| DOF | {t['dof']} |",
+        f"| N_R = (n_d + n_ds) - DOF | {t['N_R']} (signed {t['N_R_signed']}) |",
+        f"| ODE order (body) | {t['ode_order']} |",
+        f"| state dimension | {len(d.states)} |",
+        "",
+        "| step | variables created | equations | eliminated |",
+        "| --- | --- | --- | --- |",
+    ]
+    out += [f"| {s['step']} | {s['created']} | {s['equations']} | {s.get('eliminated', '')} |" for s in t["steps"]]
+    return out
+
+
+def _readings(d: Derivation) -> str:
+    o = d.options
+    return (
+        f"dof = {d.dof}; unit masses {o['unit_masses']}; steering {o['steering']}; Type B {o['type_b']}; "
+        f"regularisation {o['regularisation']} (v_eps = {o['v_eps_mps']} m/s, omega_eps = {o['omega_eps_radps']} rad/s)"
+    )
+
+
+def markdown(d: Derivation, *, num: bool = False) -> str:
+    """Markdown with ``$$`` math blocks (GitHub, GitLab and most renderers)."""
+    L = lambda e: sp.latex(e, symbol_names=d.sym.latex)  # noqa: E731
+    out = [f"# Equations of motion: {d.name}", "", f"Frame ISO 8855 (x forward, y left, z up). Readings: {_readings(d)}.", ""]
+    out += ["## Table 4.2 for this vehicle", "", *_tally_lines(d), ""]
+    for st, eqs in _items(d, num, 6):
+        out += [f"## Step {st.key}: {st.title}", ""]
+        out += [f"- {n}" for n in st.notes]
+        if st.notes:
+            out.append("")
+        for lhs, rhs, label, note in eqs:
+            tag = f" \\qquad \\text{{({label})}}" if label else ""
+            out += ["$$", f"{L(lhs)} = {L(rhs)}{tag}", "$$", ""]
+            if note:
+                out += [f"*{note}*", ""]
+    return "\n".join(out)
+
+
+def latex(d: Derivation, *, num: bool = False) -> str:
+    """A LaTeX document (amsmath only)."""
+    L = lambda e: sp.latex(e, symbol_names=d.sym.latex)  # noqa: E731
+    esc = lambda s: s.replace("_", r"\_").replace("&", r"\&").replace("%", r"\%").replace("#", r"\#")  # noqa: E731
+    out = [
+        r"\documentclass[a4paper]{article}",
+        r"\usepackage{amsmath}",
+        r"\usepackage[margin=1.5cm,landscape]{geometry}",
+        r"\allowdisplaybreaks",
+        rf"\title{{Equations of motion: {esc(d.name)}}}",
+        r"\date{}",
+        r"\begin{document}",
+        r"\maketitle",
+        esc(f"Frame ISO 8855 (x forward, y left, z up). Readings: {_readings(d)}."),
+        "",
+        r"\section*{Table 4.2 for this vehicle}",
+        r"\begin{tabular}{lll}",
+    ]
+    for s in d.tally["steps"]:
+        out.append(esc(f"{s['step']} & {s['created']} & {s['equations']} equations") + r" \\")
+    out.append(r"\end{tabular}")
+    for st, eqs in _items(d, num, 6):
+        out.append(rf"\section*{{Step {esc(st.key)}: {esc(st.title)}}}")
+        out += [esc(n) + "\n" for n in st.notes]
+        for lhs, rhs, label, _note in eqs:
+            tag = rf"\tag{{{label}}}" if label else r"\notag"
+            out += [
+                r"\begin{equation*}" if not label else r"\begin{equation}",
+                f"{L(lhs)} = {L(rhs)} {tag}",
+                r"\end{equation*}" if not label else r"\end{equation}",
+            ]
+    out.append(r"\end{document}")
+    return "\n".join(out) + "\n"
+
+
+def as_json(d: Derivation, *, num: bool = False) -> str:
+    """The derivation as JSON (see the module docstring for the expression grammar)."""
+
+    def ex(e):
+        return {"expr": str(e), "srepr": sp.srepr(e), "latex": sp.latex(e, symbol_names=d.sym.latex)}
+
+    steps = []
+    for st, eqs in _items(d, num):
+        steps.append(
+            {
+                "step": st.key,
+                "title": st.title,
+                "notes": st.notes,
+                "equations": [{"label": lab, "note": note, "lhs": ex(lhs), "rhs": ex(rhs)} for lhs, rhs, lab, note in eqs],
+            }
+        )
+    f = (lambda e: numeric(d, e)) if num else (lambda e: e)
+    acc0 = {a: 0 for a in d.accels}
+    k = len(d.speeds)
+    doc = {
+        "vehicle": d.name,
+        "frame": "ISO 8855",
+        "options": d.options,
+        "dof": d.dof,
+        "tally": d.tally,
+        "states": [s.name for s in d.states],
+        "speeds": [s.name for s in d.speeds],
+        "accelerations": [s.name for s in d.accels],
+        "free": d.free,
+        "symbols": {s.name: {"latex": tex, "value": d.values.get(s)} for s, tex in d.sym.latex.items()},
+        "steps": steps,
+        "A": [[ex(f(d.A[r, c])) for c in range(k)] for r in range(k)],
+        "B_plus_D": [ex(f((d.B[r] + d.D[r]).xreplace(acc0))) for r in range(k)],
+    }
+    return json.dumps(doc, indent=1, allow_nan=False, default=lambda x: None) + "\n"
+
+
+def render(d: Derivation, fmt: str, *, num: bool = False) -> str:
+    """``d`` in one of :data:`FORMATS` (``python``: the generated module, parameters as numbers in its ``PARAMS``)."""
+    if fmt == "python":
+        from agv_mj.equations.generate import python_source
+
+        return python_source(d)
+    return {"markdown": markdown, "latex": latex, "json": as_json}[fmt](d, num=num)
