@@ -246,8 +246,8 @@ def test_symbolic_jacobian_against_central_differences(name):
 
 ALLOWED_MACROS = set(
     "documentclass usepackage title date begin end maketitle section tag notag allowdisplaybreaks frac left right sqrt cos sin tan "
-    "operatorname qquad text alpha beta gamma delta zeta varphi theta lambda omega varepsilon tau Delta Sigma dot ddot sum "
-    "cdot infty pi min max".split()
+    "operatorname qquad text textbackslash arctan alpha beta gamma delta zeta varphi theta lambda omega varepsilon tau Delta "
+    "Sigma dot ddot sum cdot infty pi min max".split()
 )
 
 

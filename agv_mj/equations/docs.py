@@ -38,7 +38,7 @@ def tallies() -> str:
 
 def totals() -> str:
     """Sum X, Sum Y and Sum N of every shipped vehicle in its units' force components, with its geometry (eqs. 4.23-4.26)."""
-    from agv_mj.equations.render import numeric
+    from agv_mj.equations.render import numeric, tex
 
     out = []
     for stem, d in _derivations():
@@ -48,5 +48,5 @@ def totals() -> str:
             keep = {x for x, _ in d.chain() if x.name.split("_")[0] in ("X", "Y")}
             e = numeric(d, d.eliminated(d.defined(name), keep=keep))
             e = sp.collect(sp.expand(e), sorted(keep, key=lambda x: x.name))
-            out += ["$$", f"{d.sym.latex[s]} = {sp.latex(e, symbol_names=d.sym.latex)}", "$$", ""]
+            out += ["$$", f"{d.sym.latex[s]} = {tex(d, e)}", "$$", ""]
     return "\n".join(out)

@@ -12,12 +12,26 @@ from __future__ import annotations
 import json
 
 import sympy as sp
+from sympy.printing.latex import LatexPrinter
 
 from agv_mj.equations import functions as fn
 from agv_mj.equations.derive import Derivation, Step
 from agv_mj.formats.options import EQUATION_FORMATS
 
 FORMATS = EQUATION_FORMATS
+
+
+class _Latex(LatexPrinter):
+    """sympy's LaTeX with ``\\arctan`` and ``\\operatorname{atan2}(y, x)`` (sympy prints it ``atan_2``)."""
+
+    def _print_atan2(self, expr):
+        y, x = expr.args
+        return r"\operatorname{atan2}\left(%s, %s\right)" % (self._print(y), self._print(x))
+
+
+def tex(d: Derivation, expr) -> str:
+    """``expr`` in LaTeX with the derivation's symbol names (the thesis's notation)."""
+    return _Latex({"symbol_names": d.sym.latex, "inv_trig_style": "full"}).doprint(expr)
 
 
 def numeric(d: Derivation, expr):
@@ -96,7 +110,7 @@ def _readings(d: Derivation) -> str:
 
 def markdown(d: Derivation, *, num: bool = False) -> str:
     """Markdown with ``$$`` math blocks (GitHub, GitLab and most renderers)."""
-    L = lambda e: sp.latex(e, symbol_names=d.sym.latex)  # noqa: E731
+    L = lambda e: tex(d, e)  # noqa: E731
     out = [f"# Equations of motion: {d.name}", "", f"Frame ISO 8855 (x forward, y left, z up). Readings: {_readings(d)}.", ""]
     out += ["## Table 4.2 for this vehicle", "", *_tally_lines(d), ""]
     for st, eqs in _items(d, num, 6):
@@ -112,10 +126,28 @@ def markdown(d: Derivation, *, num: bool = False) -> str:
     return "\n".join(out)
 
 
+_TEXT_ESCAPES = {
+    "\\": r"\textbackslash{}",
+    "_": r"\_",
+    "&": r"\&",
+    "%": r"\%",
+    "#": r"\#",
+    "$": r"\$",
+    "^": r"\^{}",
+    "~": r"\~{}",
+    "{": r"\{",
+    "}": r"\}",
+}
+
+
+def esc(text: str) -> str:
+    """Plain text safe in LaTeX's text mode."""
+    return "".join(_TEXT_ESCAPES.get(c, c) for c in text)
+
+
 def latex(d: Derivation, *, num: bool = False) -> str:
     """A LaTeX document (amsmath only)."""
-    L = lambda e: sp.latex(e, symbol_names=d.sym.latex)  # noqa: E731
-    esc = lambda s: s.replace("_", r"\_").replace("&", r"\&").replace("%", r"\%").replace("#", r"\#")  # noqa: E731
+    L = lambda e: tex(d, e)  # noqa: E731
     out = [
         r"\documentclass[a4paper]{article}",
         r"\usepackage{amsmath}",
@@ -151,7 +183,7 @@ def as_json(d: Derivation, *, num: bool = False) -> str:
     """The derivation as JSON (see the module docstring for the expression grammar)."""
 
     def ex(e):
-        return {"expr": str(e), "srepr": sp.srepr(e), "latex": sp.latex(e, symbol_names=d.sym.latex)}
+        return {"expr": str(e), "srepr": sp.srepr(e), "latex": tex(d, e)}
 
     steps = []
     for st, eqs in _items(d, num):
