@@ -100,6 +100,14 @@ def _tally_lines(d: Derivation) -> list[str]:
     return out
 
 
+def _counts_line(d: Derivation) -> str:
+    t = d.tally
+    return (
+        f"n = {t['n']} units (n_d {t['n_d']}, n_s {t['n_s']}, n_ds {t['n_ds']}, n_c {t['n_c']}); N_var = {t['N_var']}; DOF {t['dof']}; "
+        f"N_R = {t['N_R']}; ODE order {t['ode_order']}; state dimension {len(d.states)}."
+    )
+
+
 def _readings(d: Derivation) -> str:
     o = d.options
     return (
@@ -160,10 +168,13 @@ def latex(d: Derivation, *, num: bool = False) -> str:
         esc(f"Frame ISO 8855 (x forward, y left, z up). Readings: {_readings(d)}."),
         "",
         r"\section*{Table 4.2 for this vehicle}",
-        r"\begin{tabular}{lll}",
+        esc(_counts_line(d)),
+        "",
+        r"\begin{tabular}{llll}",
+        r"step & variables created & equations & eliminated \\",
     ]
     for s in d.tally["steps"]:
-        out.append(esc(f"{s['step']} & {s['created']} & {s['equations']} equations") + r" \\")
+        out.append(" & ".join(esc(str(x)) for x in (s["step"], s["created"], s["equations"], s.get("eliminated", ""))) + r" \\")
     out.append(r"\end{tabular}")
     for st, eqs in _items(d, num, 6):
         out.append(rf"\section*{{Step {esc(st.key)}: {esc(st.title)}}}")
