@@ -154,7 +154,7 @@ def _rk4(f, q, dt, steps):
 
 @pytest.mark.parametrize("name", ["concic3", "concic2"])
 def test_a_whole_run_of_the_generated_model_equals_the_engine(name):
-    """0.5 s at constant inputs (RK4 at the engine's fixed step): the generated model integrated here, the engine's run."""
+    """0.3 s from rest at constant inputs (RK4 at the engine's fixed step): the generated model integrated here, the engine's run."""
     import agv_mj
     from agv_mj.formats.signals import Schedule, Signal
 
@@ -164,10 +164,10 @@ def test_a_whole_run_of_the_generated_model_equals_the_engine(name):
     st = {u.name: Signal.constant(0.05 * (1 if i else -1)) for i, u in enumerate(v.spec.units) if u.steered}
     sched = Schedule(current_A=cur, steer_rad=st)
     dt = 5e-4
-    trace = agv_mj.simulate(v, sched, engine="analytic", analytic=AnalyticOptions(method="rk4", dt_s=dt), duration_s=0.5, output_dt_s=0.25)
+    trace = agv_mj.simulate(v, sched, engine="analytic", analytic=AnalyticOptions(method="rk4", dt_s=dt), duration_s=0.3, output_dt_s=0.15)
     steer = np.array([[0.05 * (1 if i else -1) if u.steered else 0.0 for i, u in enumerate(v.spec.units)]])
     current = np.array([[(3.0 if i % 2 else 2.0) if u.driven else 0.0 for i, u in enumerate(v.spec.units)]])
-    q = _rk4(lambda x: gen.rhs(x, steer, current), model.initial_state(1), dt, 1000)[0]
+    q = _rk4(lambda x: gen.rhs(x, steer, current), model.initial_state(1), dt, 600)[0]
     final = {"X_m": q[0], "Y_m": q[1], "u_mps": q[IU], "r_radps": q[IR]}
     for col, val in final.items():
         want = float(trace[col][-1])

@@ -31,7 +31,12 @@ pi = sp.pi
 
 
 def zero(expr) -> bool:
+    """``expr`` is identically 0: expanded, with every cos^2 written 1 - sin^2 (the residuals are polynomials in sin, cos)."""
     e = sp.expand(sp.expand_trig(expr))
+    if e == 0:
+        return True
+    for c in {x for x in e.atoms(sp.cos)}:
+        e = sp.expand(e.subs(c**2, 1 - sp.sin(c.args[0]) ** 2))
     return e == 0 or sp.simplify(e) == 0
 
 

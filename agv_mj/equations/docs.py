@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 import sympy as sp
 
 from agv_mj.equations.errata import ERRATA
@@ -14,11 +16,12 @@ def errata() -> str:
     return "\n".join(rows) + "\n"
 
 
+@cache
 def _derivations():
     from agv_mj.equations.derive import derive
     from agv_mj.vehicle.load import load_spec
 
-    return [(p.stem, derive(load_spec(p))) for p in shipped.files("models")]
+    return tuple((p.stem, derive(load_spec(p))) for p in shipped.files("models"))
 
 
 def tallies() -> str:

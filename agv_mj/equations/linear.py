@@ -18,10 +18,47 @@ from agv_mj.equations.derive import Derivation
 from agv_mj.equations.functions import expand_regularised
 
 
-def _lamb(args, expr):
+def _no_delta(e):
     # sign'(x) is 0 away from x = 0, where the law itself has its kink.
-    expr = expr.replace(sp.DiracDelta, lambda *a: sp.Integer(0))
-    return sp.lambdify(args, expr, modules="numpy", cse=True)
+    return e.replace(sp.DiracDelta, lambda *a: sp.Integer(0)) if isinstance(e, sp.Basic) else e
+
+
+def _lamb(args, expr, assignments=None):
+    """``lambdify`` with numpy; ``assignments``: ``(symbol, expression)`` lines computed first, in order."""
+    if isinstance(expr, list):
+        expr = [_no_delta(e) for e in expr]
+    else:
+        expr = _no_delta(expr)
+    if assignments is None:
+        return sp.lambdify(args, expr, modules="numpy", cse=True)
+    lines = [(s_, _no_delta(e)) for s_, e in assignments]
+    return sp.lambdify(args, expr, modules="numpy", cse=lambda exprs: (lines, exprs))
+
+
+def _total(e, z, grad):
+    """``de/dz`` with ``e`` in the intermediate variables: ``de/dz + sum de/dt dt/dz``."""
+    out = sp.diff(e, z)
+    for t in e.free_symbols & grad.keys():
+        g = grad[t].get(z, 0)
+        if g != 0:
+            out += sp.diff(e, t) * g
+    return out
+
+
+def _chain_gradients(d: Derivation, Z):
+    """The intermediate variables' definitions and, after each, its nonzero derivatives by every ``z`` in ``Z`` as new symbols."""
+    repl, grad = [], {}
+    for s_, rhs in d.chain():
+        rhs = _no_delta(expand_regularised(rhs))
+        repl.append((s_, rhs))
+        grad[s_] = {}
+        for z in Z:
+            g = _no_delta(_total(rhs, z, grad))
+            if g != 0:
+                gs = sp.Symbol(f"d_{s_.name}__{z.name}", real=True)
+                repl.append((gs, g))
+                grad[s_][z] = gs
+    return repl, grad
 
 
 class Linearisation:
@@ -39,13 +76,25 @@ class Linearisation:
         self.args = [*d.states, *inputs, *cur, *fz, *params]
         self._inputs, self._cur = inputs, cur
         acc0 = {a: 0 for a in d.accels}
-        Am = sp.Matrix(k, k, lambda r, c: expand_regularised(d.eliminated(d.A[r, c])))
-        bm = sp.Matrix([expand_regularised(d.eliminated((d.B[r] + d.D[r]).xreplace(acc0))) for r in range(k)])
-        self._A = _lamb(self.args, Am)
-        self._b = _lamb(self.args, bm)
-        self._dA = [_lamb(self.args, Am.diff(z)) for z in self.z]
-        self._db = _lamb(self.args, bm.jacobian(self.z))
-        self._dbF = _lamb(self.args, bm.jacobian(fz))
+        # Forward-mode chain rule through the intermediate variables (each one's gradient in its own symbols:
+        # the expressions stay the size of one step's equation, not of the whole model written out).
+        Z = self.z + fz
+        repl, grad = _chain_gradients(d, Z)
+        Am = d.A.applyfunc(expand_regularised)
+        bm = sp.Matrix([expand_regularised((d.B[r] + d.D[r]).xreplace(acc0)) for r in range(k)])
+
+        def jac(M, zs):
+            return sp.Matrix(len(M), len(zs), lambda r, c: _total(M[r], zs[c], grad))
+
+        outs = [Am, bm, *[jac(Am.reshape(k * k, 1), [z]).reshape(k, k) for z in self.z], jac(bm, self.z), jac(bm, fz)]
+        f = _lamb(self.args, outs, repl)
+        nz = len(self.z)
+
+        def evaluate(*args):
+            res = f(*args)
+            return res[0], res[1], res[2 : 2 + nz], res[2 + nz], res[3 + nz]
+
+        self._all = evaluate
         if d.load_law:
             L = sp.Matrix([expand_regularised(e) for e in d.load_law])
             largs = [*d.states, *d.accels, *params]
@@ -75,11 +124,12 @@ class Linearisation:
         def pieces(F):
             args = [*q, *ins, *cur, *F, *self._pvals]
             with np.errstate(divide="ignore", invalid="ignore"):
-                A = np.array(self._A(*args), dtype=float)
-                b = np.array(self._b(*args), dtype=float).reshape(k)
-                dA = [np.array(f(*args), dtype=float) for f in self._dA]
-                db = np.array(self._db(*args), dtype=float).reshape(k, len(self.z))
-                dbF = np.array(self._dbF(*args), dtype=float).reshape(k, n)
+                A, b, dA, db, dbF = self._all(*args)
+                A = np.array(A, dtype=float)
+                b = np.array(b, dtype=float).reshape(k)
+                dA = [np.array(x, dtype=float) for x in dA]
+                db = np.array(db, dtype=float).reshape(k, len(self.z))
+                dbF = np.array(dbF, dtype=float).reshape(k, n)
             a = self._solve(A, b)
             da = np.stack([self._solve(A, db[:, j] - dA[j] @ a) for j in range(len(self.z))], axis=1)
             return a, da, dbF, A, dA
