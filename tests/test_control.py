@@ -295,6 +295,18 @@ def test_tracking_on_both_engines(path, name, speed):
     assert compare_runs(runs)["cross_track_rms_difference_m"] <= 1e-3
 
 
+def test_the_heavy_six_wheel_agv_tracks_on_both_engines():
+    """The 2268 kg AGV under the same acceptance as above (its wheel-speed loop on MuJoCo's wheel spin went unstable in 0.2 s)."""
+    ref = reference_of(load_path(PATHS / "lane_change.toml"), 0.5)
+    runs = {e: track(spec_of("six_wheel_agv"), ref, e) for e in ("analytic", "mujoco")}
+    for e, r in runs.items():
+        assert r.time_s[-1] >= ref.duration_s, e
+        assert r.metrics()["cross_track_rms_m"] <= 5e-3, (e, r.metrics())
+        # Currents of the order the vehicle file's own manoeuvre drives (13.8 A peak), not an unstable loop's (10^6 A).
+        assert r.metrics()["peak_current_A"] < 1.5 * 13.8, (e, r.metrics())
+    assert compare_runs(runs)["cross_track_rms_difference_m"] <= 1e-3
+
+
 def test_track_cli_json(tmp_path, capsys):
     out = tmp_path / "t.json"
     assert main(["track", "concic2", "straight", "--speed", "0.5", "--json", str(out)]) == 0

@@ -1,15 +1,10 @@
 """The compiled analytic engine: ``agv_mj/native/analytic.c`` through ctypes.
 
-The C library holds the same model as :mod:`agv_mj.analytic.model` (the
-readable numpy reference) and runs the whole integration loop, RK4 or
-Dormand-Prince, without Python per step. It is filled from the reference's
-own :class:`~agv_mj.vehicle.arrays.VehicleArrays`, so both engines share every
-constant; ``tests/test_compiled.py`` checks the twins at 1e-12 relative.
-ctypes releases the GIL during a call: a batch runs its vehicles on threads.
-
-The library is built with the package (``CMakeLists.txt``) and installed as
-``agv_mj/_native/libagv_mj_analytic.so``; ``$AGV_MJ_ANALYTIC`` points
-elsewhere.
+The C library holds the same model as :mod:`agv_mj.analytic.model` (the readable numpy reference, whose
+:class:`~agv_mj.vehicle.arrays.VehicleArrays` fill it: one set of constants) and runs the whole integration
+loop, RK4 or Dormand-Prince, without Python per step; ``tests/test_compiled.py`` checks the twins at 1e-12.
+ctypes releases the GIL during a call: a batch runs its vehicles on threads. Built with the package
+(``CMakeLists.txt``) as ``agv_mj/_native/libagv_mj_analytic.so``; ``$AGV_MJ_ANALYTIC`` points elsewhere.
 """
 
 from __future__ import annotations
@@ -354,6 +349,18 @@ def outputs(cm: CompiledModel, q, steer, current, voltage=None) -> tuple[np.ndar
     p = pt.load(cm, q, steer, current, voltage)
     _check(lib().agv_outputs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["acc"], p["out"]), "outputs")
     return pt.acc.copy(), pt.out.copy()
+
+
+def accelerations_for_currents(cm: CompiledModel, q, steer, currents) -> np.ndarray:
+    """Generalised accelerations ``(m, k)`` of one state and steering (loaded once) under each of ``m`` current vectors ``(m, n)``."""
+    pt = _point(cm)
+    p = pt.load(cm, q, steer, currents[0], None)
+    out = np.empty((len(currents), cm.model.arr.k))
+    for j, c in enumerate(currents):
+        pt.current[:] = c
+        _check(lib().agv_outputs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["acc"], p["out"]), "outputs")
+        out[j] = pt.acc
+    return out
 
 
 def steering_jump(cm: CompiledModel, q, steer_before, steer_after) -> np.ndarray:

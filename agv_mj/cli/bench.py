@@ -7,8 +7,9 @@ def register(sub) -> None:
     b = sub.add_parser("bench", help="benchmarks, ratios measured in one run")
     b.add_argument(
         "what",
-        choices=["analytic", "mujoco", "sweep", "equations"],
-        help="what to measure: an engine, sweeps on Ray (needs the ray extra), or deriving the equations (agv-mj equations)",
+        choices=["analytic", "mujoco", "sweep", "equations", "track"],
+        help="what to measure: an engine, sweeps on Ray (needs the ray extra), deriving the equations (agv-mj equations), "
+        "or the closed loop against the open loop (agv-mj track)",
     )
     b.add_argument(
         "--file", action="append", help="vehicle file of the analytic benchmark, repeatable (default: CONCIC-3 and the six-wheel AGV)"
@@ -17,6 +18,7 @@ def register(sub) -> None:
     b.add_argument("--steps", type=int, default=200, help="steps per measurement (default: 200; MuJoCo: 50 times as many)")
     b.add_argument("--tasks", type=int, default=8, help="(sweep) tasks per measurement (default: 8)")
     b.add_argument("--chunk", type=int, default=32, help="(sweep) variants per task (default: 32, the sweep files' default)")
+    b.add_argument("--runs", type=int, default=256, help="(track) closed-loop runs in the batch (default: 256)")
     b.add_argument("--comparer", action="store_true", help="(mujoco) also time the comparer on the thesis cases, Python callback vs plugin")
     b.set_defaults(func=run)
 
@@ -26,7 +28,13 @@ def run(args) -> int:
 
     bad = [
         Problem("command line", flag, v, "must be >= 1")
-        for flag, v in (("--batch", args.batch), ("--steps", args.steps), ("--tasks", args.tasks), ("--chunk", args.chunk))
+        for flag, v in (
+            ("--batch", args.batch),
+            ("--steps", args.steps),
+            ("--tasks", args.tasks),
+            ("--chunk", args.chunk),
+            ("--runs", args.runs),
+        )
         if v < 1
     ]
     if bad:
@@ -63,4 +71,17 @@ def _equations(args) -> None:
     equations_bench(args.file, batch=args.batch)
 
 
-BENCHES = {"analytic": _analytic, "mujoco": _mujoco, "sweep": _sweep, "equations": _equations}  # what `agv-mj bench WHAT` measures
+def _track(args) -> None:
+    from agv_mj.bench.track import batch_throughput, closed_over_open
+
+    closed_over_open()
+    batch_throughput(runs=args.runs)
+
+
+BENCHES = {
+    "analytic": _analytic,
+    "mujoco": _mujoco,
+    "sweep": _sweep,
+    "equations": _equations,
+    "track": _track,
+}  # what `agv-mj bench WHAT` measures

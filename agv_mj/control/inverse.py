@@ -112,17 +112,16 @@ class InverseDynamics:
     def speed_map(self, q, steer) -> np.ndarray:
         """``G`` with wheel spins ``omega = G (u, v, r)`` at state ``q`` and steering ``steer`` (pure rolling; exact: linear in the
         velocities).
+
+        The columns are ``v_long / R`` of a unit speed along u, v and r with the unit rates held (as the model's
+        contact kinematics: ``v_long = c (u - r p_y) + s (v + r p_x)``), written out: ``(c, s, c (-p_y) + s p_x) / R``.
         """
-        n = self.model.n
-        G = np.empty((n, 3))
-        for j, idx in enumerate((IU, IV, IR)):
-            qq = np.array(q, dtype=float)
-            qq[[IU, IV, IR]] = 0.0
-            qq[NBODY + self.model.nsw :] = 0.0
-            qq[idx] = 1.0
-            w = self.model.wheels(qq[None, :], np.asarray(steer, dtype=float)[None, :])
-            G[:, j] = (w["v_long"] / self.model.arr.R)[0]
-        return G
+        a = self.model.arr
+        qs = np.asarray(q, dtype=float)[None, NBODY : NBODY + self.model.nsw]
+        psi = a.headings(np.asarray(steer, dtype=float)[None, :], qs)
+        c, s = np.cos(psi), np.sin(psi)
+        _, _, px, py = a.contact_points(c, s)
+        return (np.stack([c, s, c * -py + s * px], axis=-1) / a.R[None, :, None])[0]
 
     # ---------------------------------------------------------------- dynamics
 
@@ -135,14 +134,15 @@ class InverseDynamics:
     def affine(self, q, steer) -> tuple[np.ndarray, np.ndarray]:
         """``a0`` (all currents 0) and ``B`` (per driven current) with ``a = a0 + B i``."""
         n = self.model.n
-        zero = np.zeros(n)
-        a0 = self.accelerations(q, steer, zero)
-        B = np.empty((len(a0), len(self.driven)))
-        for j, k in enumerate(self.driven):
-            e = zero.copy()
-            e[k] = 1.0
-            B[:, j] = self.accelerations(q, steer, e) - a0
-        return a0, B
+        # All currents 0, then one driven current at 1 A each.
+        E = np.zeros((1 + len(self.driven), n))
+        E[1 + np.arange(len(self.driven)), self.driven] = 1.0
+        if self.cm is not None:
+            acc = compiled.accelerations_for_currents(self.cm, q, steer, E)
+        else:
+            acc = np.array([self.accelerations(q, steer, e) for e in E])
+        a0 = acc[0]
+        return a0, (acc[1:] - a0).T
 
     def currents(self, q, steer, y_dot, *, strict: bool = True) -> np.ndarray:
         """Currents ``(n,)`` (0 on undriven units) that give the outputs the rates ``y_dot`` at state ``q``.

@@ -16,6 +16,9 @@ returns steering angles and motor currents, held until the next tick:
 2. Inverse kinematics of ``(v_c, w_c)``: steering angles and wheel speeds.
 3. Per driven motor a wheel-speed PI loop (as CONCIC-2's velocity loops) on
    the inverse-dynamics feedforward: ``i = i_ff + K_p e_omega + K_i int e_omega``,
+   the speed measured as the wheel's rolling speed over the ground
+   (``v_long / R`` of the measured motion at the steering in force: what
+   the gains' ``J`` assumes; on the analytic engine it is the wheel's spin),
    on the part of the wheel-speed errors a rigid motion can remove
    (:meth:`Tracker.rigid_part`),
    ``K_p = omega_b J / (K_T N)`` with ``J`` the wheel's share of the vehicle's
@@ -29,10 +32,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agv_mj.analytic import compiled
 from agv_mj.analytic.model import IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.control.inverse import InverseDynamics
 from agv_mj.control.reference import Reference
 from agv_mj.engines import Measurement
+from agv_mj.engines.analytic import OMEGA_ROW
 
 HOLD_MPS = 1e-3  # below this speed of its joint a steered wheel keeps its angle
 
@@ -101,6 +106,20 @@ class Tracker:
         out[drv] = G @ (np.linalg.pinv(G, rcond=1e-6) @ e_w[drv])
         return out
 
+    def rolling_speeds(self, q) -> np.ndarray:
+        """Each wheel's rolling speed over the ground, ``v_long / R`` (rad/s), at state ``q`` and the steering last commanded.
+
+        Not the wheel's own spin: on MuJoCo that leads the ground speed by the
+        slip its wheel law needs to carry traction (docs/model.md), a fast mode
+        the wheel-speed gains are not designed for (with the 2268 kg six-wheel
+        AGV's gains it made the loop unstable within 0.2 s).
+        """
+        zero = np.zeros(self.model.n)
+        if self.inv.cm is not None:
+            return compiled.outputs(self.inv.cm, q, self.last_steer, zero)[1][OMEGA_ROW]
+        w = self.model.wheels(np.asarray(q, dtype=float)[None, :], self.last_steer[None, :])
+        return (w["v_long"] / self.model.arr.R)[0]
+
     def point(self, q) -> tuple[float, float]:
         th = q[ITH]
         return q[IX] + math.cos(th) * self.inv.x_P, q[IY] + math.sin(th) * self.inv.x_P
@@ -114,6 +133,7 @@ class Tracker:
 
     def __call__(self, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
         q = m.q
+        omega = self.rolling_speeds(q)
         self.last_ref = r = self.ref.at(t)  # kept for the caller's metrics
         e_x, e_y, e_th = self.errors(q, r)
         v_r, w_r = r["speed"], r["yaw_rate"]
@@ -127,7 +147,7 @@ class Tracker:
         rates = {IU: r["accel"], IV: -r["yaw_accel"] * self.inv.x_P, IR: r["yaw_accel"]}
         y_dot = [rates[o] for o in self.inv.outputs]
         i_ff = self.inv.currents(q, steer, y_dot, strict=False)
-        e_w = self.rigid_part(q, steer, np.where(self.model.arr.is_driven, omega_des - m.omega, 0.0))
+        e_w = self.rigid_part(q, steer, np.where(self.model.arr.is_driven, omega_des - omega, 0.0))
         self.integral += e_w * self.dt
         current = i_ff + self.K_p * e_w + self.K_i * self.integral
         return steer, np.where(self.model.arr.is_driven, current, 0.0)
