@@ -82,10 +82,9 @@ class _Deriver(KaneInertia):
         self.u, self.v, self.p, self.g = S("u"), S("v"), S("p"), S("gamma", r"\gamma")
         self.phi, self.theta = S("varphi", r"\varphi"), S("theta", r"\theta")
         X, Y = S("X_Q", "X_{Q}"), S("Y_Q", "Y_{Q}")
-        v = self.v if dof >= 3 else sp.Integer(0)
-        p = self.p if dof == 4 else sp.Integer(0)
-        phi = self.phi if dof == 4 else sp.Integer(0)
-        self.vv, self.pp, self.phiphi = v, p, phi
+        # Below 3 DOF v is 0, below 4 DOF the roll rate is (the free accelerations leave them out).
+        self.vv = self.v if dof >= 3 else sp.Integer(0)
+        self.pp = self.p if dof == 4 else sp.Integer(0)
         # Unit angles: states (free casters, servo steering), inputs (ideal steering), constants.
         self.psi, self.rate, self.cmd = [], [], []
         sw_names, sw_rates, sw_acc = [], [], []
