@@ -12,7 +12,8 @@ from agv_mj.formats import shipped
 
 def errata() -> str:
     rows = ["| equations | printed | used | why |", "| --- | --- | --- | --- |"]
-    rows += [f"| {e.equations} | `{e.printed}` | `{e.corrected}` | {e.why} |" for e in ERRATA]
+    cell = lambda t: t.replace("|", "\\|")  # noqa: E731 - a pipe inside a table cell, code span or not, ends the cell on a code host
+    rows += [f"| {e.equations} | `{cell(e.printed)}` | `{cell(e.corrected)}` | {cell(e.why)} |" for e in ERRATA]
     return "\n".join(rows) + "\n"
 
 
