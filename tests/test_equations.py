@@ -333,3 +333,15 @@ def test_the_api_derives_a_shipped_vehicle_by_name():
 
     d = agv_mj.derive_equations("concic2", model=ModelOptions(unit_masses="lumped"))
     assert d.name == "CONCIC-2" and d.options["unit_masses"] == "lumped" and d.free == [0, 3, 4, 5]
+
+
+def test_the_thesis_frame_prints_the_thesis_geometry_and_its_yaw_moment(capsys):
+    """CONCIC-3 in the thesis's frame: Table D.1's y_a3 = -0.26 (the left caster, y to the right), and Sum N as eq. 5.1.18 sums it,
+    -X_i y_i + Y_i x_i with x_1 = -0.39, x_2 = 0.32, y_3 = -0.26, y_4 = 0.26."""
+    assert main(["equations", "concic3", "--frame", "thesis", "--numeric"]) == 0
+    out = capsys.readouterr().out
+    assert "y_{b_{3}} = -0.26" in out and "y_{b_{4}} = 0.26" in out
+    line = next(ln for ln in out.splitlines() if ln.startswith(r"\Sigma_{N} ="))
+    assert line.startswith(r"\Sigma_{N} = 0.26 X_{3} - 0.26 X_{4} - 0.39 Y_{1} + 0.32 Y_{2}")
+    assert main(["equations", "concic3", "--frame", "thesis", "--format", "python"]) == 2
+    assert "--frame" in capsys.readouterr().err

@@ -34,12 +34,16 @@ def tex(d: Derivation, expr) -> str:
     return _Latex({"symbol_names": d.sym.latex, "inv_trig_style": "full"}).doprint(expr)
 
 
-def numeric(d: Derivation, expr):
-    """``expr`` with every parameter replaced by its number (0 and whole numbers exactly)."""
+def numeric(d: Derivation, expr, frame: str = "iso"):
+    """``expr`` with every parameter replaced by its number (0 and whole numbers exactly), in ``frame``'s sign."""
+    from agv_mj.equations.thesis_frame import odd
+
     sub = {}
     for s, v in d.values.items():
         if s in d.loads and d.load_law:
             continue
+        if frame == "thesis" and odd(s):
+            v = 0.0 - v
         sub[s] = sp.Integer(int(v)) if float(v).is_integer() and abs(v) < 1e15 else sp.Float(v)
     return sp.sympify(expr).xreplace(sub)
 
@@ -51,20 +55,28 @@ def read_expr(srepr: str):
     return eval(srepr, {"__builtins__": {}}, names)  # noqa: S307 - sympy's own srepr grammar, names restricted
 
 
-def _items(d: Derivation, num: bool, digits: int | None = None):
-    """Each step's equations, then the equations of motion's entries, then the loads and the kinematics."""
+def _items(d: Derivation, num: bool, digits: int | None = None, frame: str = "iso"):
+    """Each step's equations, then the equations of motion's entries, then the loads and the kinematics.
+
+    ``frame = "thesis"``: every quantity in the thesis's frame (y right, z down), in the same symbols
+    (:mod:`agv_mj.equations.thesis_frame`); the numbers of odd parameters change sign with it.
+    """
+    from agv_mj.equations.thesis_frame import odd, to_thesis
+
     known: dict = {}  # --numeric: intermediates that came out as numbers are carried into what follows
 
-    def f(e):
+    def f(e, is_odd=False):
+        if frame == "thesis":
+            e = to_thesis(d, e, quantity_is_odd=is_odd)
         if not num:
             return e
-        e = numeric(d, e).xreplace(known)
+        e = numeric(d, e, frame).xreplace(known)
         return sp.N(e, digits) if digits else e
 
     for st in d.steps:
         rows = []
         for e in st.equations:
-            rhs = f(e.rhs)
+            rhs = f(e.rhs, odd(e.lhs))
             if num and rhs.is_number and e.code:
                 known[e.lhs] = rhs
             rows.append((e.lhs, rhs, e.label, e.note))
@@ -73,12 +85,13 @@ def _items(d: Derivation, num: bool, digits: int | None = None):
     acc0 = {a: 0 for a in d.accels}
     rows = []
     for r in d.free:
-        lhs = sp.Add(*[f(d.A[r, c]) * d.accels[c] for c in d.free])
-        rows.append((lhs, f((d.B[r] + d.D[r]).xreplace(acc0)), "4.28", f"equation of {names[r]}"))
+        is_odd = odd(d.speeds[r])
+        lhs = f(sp.Add(*[d.A[r, c] * d.accels[c] for c in d.free]), is_odd)
+        rows.append((lhs, f((d.B[r] + d.D[r]).xreplace(acc0), is_odd), "4.28", f"equation of {names[r]}"))
     yield Step("7", f"Equations of motion A a_Q = B + D in the {len(d.free)} free accelerations (eq. 4.28-4.29)"), rows
     if d.load_law:
         yield Step("C", "Dynamic normal loads (app. C)"), [(z, f(e), "C.x", "") for z, e in zip(d.loads, d.load_law)]
-    yield Step("8", "Kinematics (eq. 4.30)"), [(e.lhs, e.rhs, e.label, "") for e in d.kinematics]
+    yield Step("8", "Kinematics (eq. 4.30)"), [(e.lhs, f(e.rhs, odd(e.lhs)), e.label, "") for e in d.kinematics]
 
 
 def _tally_lines(d: Derivation) -> list[str]:
@@ -116,12 +129,18 @@ def _readings(d: Derivation) -> str:
     )
 
 
-def markdown(d: Derivation, *, num: bool = False) -> str:
+FRAMES = {
+    "iso": "ISO 8855 (x forward, y left, z up)",
+    "thesis": "the thesis's (x forward, y right, z down; angles clockwise seen from above)",
+}
+
+
+def markdown(d: Derivation, *, num: bool = False, frame: str = "iso") -> str:
     """Markdown with ``$$`` math blocks (GitHub, GitLab and most renderers)."""
     L = lambda e: tex(d, e)  # noqa: E731
-    out = [f"# Equations of motion: {d.name}", "", f"Frame ISO 8855 (x forward, y left, z up). Readings: {_readings(d)}.", ""]
+    out = [f"# Equations of motion: {d.name}", "", f"Frame {FRAMES[frame]}. Readings: {_readings(d)}.", ""]
     out += ["## Table 4.2 for this vehicle", "", *_tally_lines(d), ""]
-    for st, eqs in _items(d, num, 6):
+    for st, eqs in _items(d, num, 6, frame):
         out += [f"## Step {st.key}: {st.title}", ""]
         out += [f"- {n}" for n in st.notes]
         if st.notes:
@@ -153,7 +172,7 @@ def esc(text: str) -> str:
     return "".join(_TEXT_ESCAPES.get(c, c) for c in text)
 
 
-def latex(d: Derivation, *, num: bool = False) -> str:
+def latex(d: Derivation, *, num: bool = False, frame: str = "iso") -> str:
     """A LaTeX document (amsmath only)."""
     L = lambda e: tex(d, e)  # noqa: E731
     out = [
@@ -165,7 +184,7 @@ def latex(d: Derivation, *, num: bool = False) -> str:
         r"\date{}",
         r"\begin{document}",
         r"\maketitle",
-        esc(f"Frame ISO 8855 (x forward, y left, z up). Readings: {_readings(d)}."),
+        esc(f"Frame {FRAMES[frame]}. Readings: {_readings(d)}."),
         "",
         r"\section*{Table 4.2 for this vehicle}",
         esc(_counts_line(d)),
@@ -176,7 +195,7 @@ def latex(d: Derivation, *, num: bool = False) -> str:
     for s in d.tally["steps"]:
         out.append(" & ".join(esc(str(x)) for x in (s["step"], s["created"], s["equations"], s.get("eliminated", ""))) + r" \\")
     out.append(r"\end{tabular}")
-    for st, eqs in _items(d, num, 6):
+    for st, eqs in _items(d, num, 6, frame):
         out.append(rf"\section*{{Step {esc(st.key)}: {esc(st.title)}}}")
         out += [esc(n) + "\n" for n in st.notes]
         for lhs, rhs, label, _note in eqs:
@@ -190,14 +209,14 @@ def latex(d: Derivation, *, num: bool = False) -> str:
     return "\n".join(out) + "\n"
 
 
-def as_json(d: Derivation, *, num: bool = False) -> str:
+def as_json(d: Derivation, *, num: bool = False, frame: str = "iso") -> str:
     """The derivation as JSON (see the module docstring for the expression grammar)."""
 
     def ex(e):
         return {"expr": str(e), "srepr": sp.srepr(e), "latex": tex(d, e)}
 
     steps = []
-    for st, eqs in _items(d, num):
+    for st, eqs in _items(d, num, None, frame):
         steps.append(
             {
                 "step": st.key,
@@ -206,12 +225,19 @@ def as_json(d: Derivation, *, num: bool = False) -> str:
                 "equations": [{"label": lab, "note": note, "lhs": ex(lhs), "rhs": ex(rhs)} for lhs, rhs, lab, note in eqs],
             }
         )
-    f = (lambda e: numeric(d, e)) if num else (lambda e: e)
-    acc0 = {a: 0 for a in d.accels}
+    from agv_mj.equations.thesis_frame import odd, to_thesis
+
     k = len(d.speeds)
+    sign = [-1 if frame == "thesis" and odd(w) else 1 for w in d.speeds]
+
+    def f(e, s=1):
+        e = s * to_thesis(d, e) if frame == "thesis" else e
+        return numeric(d, e, frame) if num else e
+
+    acc0 = {a: 0 for a in d.accels}
     doc = {
         "vehicle": d.name,
-        "frame": "ISO 8855",
+        "frame": FRAMES[frame],
         "options": d.options,
         "dof": d.dof,
         "tally": d.tally,
@@ -221,16 +247,16 @@ def as_json(d: Derivation, *, num: bool = False) -> str:
         "free": d.free,
         "symbols": {s.name: {"latex": tex, "value": d.values.get(s)} for s, tex in d.sym.latex.items()},
         "steps": steps,
-        "A": [[ex(f(d.A[r, c])) for c in range(k)] for r in range(k)],
-        "B_plus_D": [ex(f((d.B[r] + d.D[r]).xreplace(acc0))) for r in range(k)],
+        "A": [[ex(f(d.A[r, c], sign[r] * sign[c])) for c in range(k)] for r in range(k)],
+        "B_plus_D": [ex(f((d.B[r] + d.D[r]).xreplace(acc0), sign[r])) for r in range(k)],
     }
     return json.dumps(doc, indent=1, allow_nan=False, default=lambda x: None) + "\n"
 
 
-def render(d: Derivation, fmt: str, *, num: bool = False) -> str:
+def render(d: Derivation, fmt: str, *, num: bool = False, frame: str = "iso") -> str:
     """``d`` in one of :data:`FORMATS` (``python``: the generated module, parameters as numbers in its ``PARAMS``)."""
     if fmt == "python":
         from agv_mj.equations.generate import python_source
 
         return python_source(d)
-    return {"markdown": markdown, "latex": latex, "json": as_json}[fmt](d, num=num)
+    return {"markdown": markdown, "latex": latex, "json": as_json}[fmt](d, num=num, frame=frame)

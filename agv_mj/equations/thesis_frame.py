@@ -19,7 +19,8 @@ from agv_mj.equations.derive import Derivation
 # Plain names (without the unit index) of the quantities that change sign.
 ODD = {
     "v", "gamma", "v_dot", "gamma_dot", "y_a", "y_b", "v_y", "v_n", "beta", "alpha", "delta", "delta_e", "delta_dot",
-    "deltadot", "delta_c", "zeta", "zeta_dot", "zetadot", "F_l", "F_c", "Y", "Sum_Y", "Sum_N", "M", "tau", "S_Ry", "I_xz", "P_y",
+    "deltadot", "delta_c", "zeta", "zeta_dot", "zetadot", "theta", "Y_Q", "theta__rate", "Y_Q__rate",
+    "F_l", "F_c", "Y", "Sum_Y", "Sum_N", "M", "tau", "S_Ry", "I_xz", "P_y",
 }  # fmt: skip
 
 
