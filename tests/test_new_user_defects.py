@@ -269,3 +269,17 @@ def test_paths_too_short_or_too_slow_are_refused(tmp_path, capsys, edit, expect)
     rc, _, err = run(["track", "concic2", f, "--engine", "analytic", "--json", tmp_path / "o.json"], capsys)
     assert rc == 2 and expect in err, err
     assert not (tmp_path / "o.json").exists()
+
+
+def test_a_case_at_dof_4_is_checked_at_dof_4(tmp_path, capsys):
+    """A case's dof = 4 on a vehicle without a roll inertia: one line naming the field, exit 2 (was: an internal error,
+    a singular mass matrix), and nothing written."""
+    case = tmp_path / "c.toml"
+    case.write_text(
+        f'[case]\nname = "x"\nmodel = "{ROOT / "models" / "concic2.toml"}"\ndof = 4\nduration_s = 0.2\n\n[[signals]]\nname = "u_mps"\n'
+    )
+    out = tmp_path / "r.json"
+    assert main(["compare", str(case), "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "body.roll_inertia_kgm2" in err[0] and "dof = 4" in err[0]
+    assert not out.exists()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
@@ -59,9 +59,9 @@ def load_case(path: str | Path) -> Case:
     file = str(path)
     cf = parse(CaseFile, read_toml(path), file)
     model_path = (path.parent / cf.case.model).resolve()
-    spec = load_spec_with(model_path, cf.overrides, file, f"{file}: case.model")
-    if cf.case.dof is not None:
-        spec = replace(spec, dof=cf.case.dof)
+    # The case's DOF is one more field of the vehicle file, so the vehicle is checked at the DOF it runs at.
+    overrides = dict(cf.overrides) | ({"dof": cf.case.dof} if cf.case.dof is not None else {})
+    spec = load_spec_with(model_path, overrides, file, f"{file}: case.model")
     problems: list[Problem] = []
     schedule = spec.inputs
     if cf.inputs is not None:

@@ -83,6 +83,10 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
                 f"is the total vehicle mass",
             )
         )
+    if spec.dof == 4 and not body.roll_inertia_kgm2 > 0:
+        problems.append(
+            Problem(file, "body.roll_inertia_kgm2", body.roll_inertia_kgm2, "must be > 0 at dof = 4: the roll equation needs an inertia")
+        )
     if spec.dof == 4 and body.sprung_mass_kg > 0:
         ms, hs = body.sprung_mass_kg, body.sprung_cg_above_roll_axis_m
         if not body.roll_stiffness_Nm_per_rad > ms * GRAVITY_MPS2 * hs:
