@@ -123,3 +123,38 @@ def integrate_compiled(model, schedule, duration_s, *, options, output_dt_s=0.01
     q0 = None if q0 is None else np.asarray(q0).reshape(-1)
     t, Q = compiled.integrate(cm, cs, duration_s, resolved(model, options), output_dt_s, q0=q0)
     return t, Q[:, None, :]
+
+
+def single_track_closed_form(spec, arr, U: float):
+    """The closed-form linear single-track model (Rajamani, Vehicle Dynamics and Control, 2nd ed. 2012, sec. 2.3, generalised to
+    n axles) of straight running at U: the (v, r) block of the state Jacobian and u' per ampere of the first unit's motor.
+
+    Lateral forces -C (v + r x_i) / U at each contact (x_i), Coriolis -U r; the yaw damping of the longitudinal forces: a yaw rate
+    changes each wheel's rolling speed by -r y_i, against the motor's viscous damping D N^2 / R^2 and the speed-dependent rolling
+    resistance k1 k2 F_z. Masses from the numpy reference's mass matrix at zero steering (``M``, returned with the contact points).
+    """
+    from agv_mj.vehicle.mass import mass_matrix, partials
+
+    c, s = np.ones((1, arr.n)), np.zeros((1, arr.n))
+    ox, oy, px, py = arr.contact_points(c, s)
+    M = mass_matrix(arr, c, s, partials(arr, px, py, ox, oy))[0]
+    Mvv, Mrr = M[1, 1], M[3, 3]
+    C = np.array([u.cornering_stiffness_N_per_rad for u in spec.units])
+    x, y = px[0], py[0]
+    m = spec.body.mass_kg
+    damp = np.array(
+        [
+            u.motor.viscous_damping_Nms_per_rad * u.motor.gear_ratio**2 / u.radius_m**2
+            + u.rolling_resistance.k1 * u.rolling_resistance.k2_s_per_m * F
+            for u, F in zip(spec.units, arr.F_static)
+        ]
+    )
+    vr_block = np.array(
+        [
+            [-C.sum() / (Mvv * U), -(C * x).sum() / (Mvv * U) - m * U / Mvv],
+            [-(C * x).sum() / (Mrr * U), (-(C * x * x).sum() / U - (damp * y * y).sum()) / Mrr],
+        ]
+    )
+    u0 = spec.units[0]
+    per_ampere = u0.motor.torque_constant_Nm_per_A * u0.motor.gear_ratio / u0.radius_m
+    return vr_block, per_ampere, M, px[0], py[0]

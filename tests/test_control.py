@@ -27,7 +27,7 @@ from agv_mj.control.run import compare_runs, track
 from agv_mj.control.tracker import Gains
 from agv_mj.errors import EngineError, SpecError
 from agv_mj.vehicle.load import load_spec
-from agv_mj.vehicle.mass import mass_matrix, partials
+from helpers import single_track_closed_form
 
 ROOT = Path(__file__).parent.parent
 PATHS = ROOT / "paths"
@@ -206,36 +206,14 @@ def test_linearisation_against_the_single_track_model():
     U = 0.5
     q, steer, current = cruise_point(model, U)
     A, B = linearise(model, q, steer, current)
-    arr = model.arr
-    c, s = np.cos(np.zeros((1, 4))), np.sin(np.zeros((1, 4)))
-    ox, oy, px, py = arr.contact_points(c, s)
-    M = mass_matrix(arr, c, s, partials(arr, px, py, ox, oy))[0]
-    Mvv, Mrr = M[1, 1], M[3, 3]
+    expect, cA, M, px, py = single_track_closed_form(spec, model.arr, U)
+    Mrr = M[3, 3]
     assert abs(M[1, 3]) < 1e-9 * Mrr and abs(M[0, 3]) < 1e-9 * Mrr  # symmetric vehicle, origin below the mass centre
-    C = np.array([u.cornering_stiffness_N_per_rad for u in spec.units])
-    x = px[0]
-    m = spec.body.mass_kg
-    y = py[0]
-    damp = np.array(
-        [
-            u.motor.viscous_damping_Nms_per_rad * u.motor.gear_ratio**2 / u.radius_m**2
-            + u.rolling_resistance.k1 * u.rolling_resistance.k2_s_per_m * F
-            for u, F in zip(spec.units, arr.F_static)
-        ]
-    )
-    expect = np.array(
-        [
-            [-C.sum() / (Mvv * U), -(C * x).sum() / (Mvv * U) - m * U / Mvv],
-            [-(C * x).sum() / (Mrr * U), (-(C * x * x).sum() / U - (damp * y * y).sum()) / Mrr],
-        ]
-    )
     got = A[np.ix_([IV, IR], [IV, IR])]
     assert got == pytest.approx(expect, rel=1e-6, abs=1e-6 * np.abs(expect).max())
     # Currents: u' per ampere c / M_uu, r' per ampere -y_k c / M_rr (exact: the model is affine in them).
-    u0 = spec.units[0]
-    cA = u0.motor.torque_constant_Nm_per_A * u0.motor.gear_ratio / u0.radius_m
     assert B[IU] == pytest.approx(np.full(4, cA / M[0, 0]), rel=1e-12)
-    assert B[IR] == pytest.approx(-py[0] * cA / Mrr, rel=1e-9)
+    assert B[IR] == pytest.approx(-py * cA / Mrr, rel=1e-9)
 
 
 def test_linear_model_predicts_a_small_perturbation():

@@ -32,9 +32,8 @@ from agv_mj.equations.linear import Linearisation  # noqa: E402
 from agv_mj.equations.render import as_json, latex, markdown, read_expr  # noqa: E402
 from agv_mj.formats.options import AnalyticOptions, ModelOptions  # noqa: E402
 from agv_mj.vehicle.load import load_spec, parse_spec  # noqa: E402
-from agv_mj.vehicle.mass import mass_matrix, partials  # noqa: E402
 from agv_mj.vehicle.prepared import prepare  # noqa: E402
-from helpers import caster, driving, steered, vehicle  # noqa: E402
+from helpers import caster, driving, single_track_closed_form, steered, vehicle  # noqa: E402
 
 ROOT = Path(__file__).parent.parent
 MODELS = ROOT / "models"
@@ -184,31 +183,9 @@ def test_symbolic_jacobian_against_the_single_track_closed_form():
     U = 0.5
     q, steer, current = cruise_point(model, U)
     A, B = Linearisation(derive(spec)).at(q, steer, current)
-    arr = model.arr
-    c, s_ = np.ones((1, 4)), np.zeros((1, 4))
-    ox, oy, px, py = arr.contact_points(c, s_)
-    Am = mass_matrix(arr, c, s_, partials(arr, px, py, ox, oy))[0]  # the reference's mass matrix (as tests/test_control.py)
-    Mvv, Mrr = Am[1, 1], Am[3, 3]
-    C = np.array([u.cornering_stiffness_N_per_rad for u in spec.units])
-    x, y = px[0], py[0]
-    m = spec.body.mass_kg
-    damp = np.array(
-        [
-            u.motor.viscous_damping_Nms_per_rad * u.motor.gear_ratio**2 / u.radius_m**2
-            + u.rolling_resistance.k1 * u.rolling_resistance.k2_s_per_m * F
-            for u, F in zip(spec.units, arr.F_static)
-        ]
-    )
-    expect = np.array(
-        [
-            [-C.sum() / (Mvv * U), -(C * x).sum() / (Mvv * U) - m * U / Mvv],
-            [-(C * x).sum() / (Mrr * U), (-(C * x * x).sum() / U - (damp * y * y).sum()) / Mrr],
-        ]
-    )
+    expect, cA, Am, _, _ = single_track_closed_form(spec, model.arr, U)  # the reference's mass matrix (as tests/test_control.py)
     got = A[np.ix_([IV, IR], [IV, IR])]
     np.testing.assert_allclose(got, expect, rtol=1e-12, atol=1e-12 * np.abs(expect).max())
-    u0 = spec.units[0]
-    cA = u0.motor.torque_constant_Nm_per_A * u0.motor.gear_ratio / u0.radius_m
     np.testing.assert_allclose(B[IU], np.full(4, cA / Am[0, 0]), rtol=1e-12)
 
 

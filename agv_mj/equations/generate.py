@@ -111,9 +111,7 @@ class GeneratedModel:
         self._evaluate, self._loads, self.params = ns["evaluate"], ns["loads"], dict(ns["PARAMS"])
         self.n, self.k, self.nstate = len(d.loads), len(d.speeds), len(d.states)
         self.free = d.free
-        self.F_static = np.array([self.params.get(s.name, np.nan) for s in d.loads])
-        if d.load_law:
-            self.F_static = np.array([self.params[f"F_s_{i + 1}"] for i in range(self.n)])
+        self.F_static = np.array(d.static_loads())
 
     def _batch(self, q, steer, current, voltage):
         q = np.atleast_2d(np.asarray(q, dtype=float))

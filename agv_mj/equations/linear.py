@@ -74,7 +74,6 @@ class Linearisation:
         fz = list(d.loads)
         self.z = list(d.states) + cur  # what is differentiated for
         self.args = [*d.states, *inputs, *cur, *fz, *params]
-        self._inputs, self._cur = inputs, cur
         acc0 = {a: 0 for a in d.accels}
         # Forward-mode chain rule through the intermediate variables (each one's gradient in its own symbols:
         # the expressions stay the size of one step's equation, not of the whole model written out).
@@ -119,7 +118,7 @@ class Linearisation:
         nst, k, n = len(d.states), self.k, self.n
         ins = [steer[i] for i, s in enumerate(d.steer) if isinstance(s, sp.Symbol) and s not in d.states]
         cur = [current[i] for i in d.driven]
-        F0 = [d.values[s] if s in d.values else d.values[d.sym.by_name(f"F_s_{i + 1}")] for i, s in enumerate(d.loads)]
+        F0 = d.static_loads()
 
         def pieces(F):
             args = [*q, *ins, *cur, *F, *self._pvals]

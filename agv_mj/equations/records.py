@@ -62,6 +62,10 @@ class Derivation:
         """The intermediate variables in evaluation order (what generated code computes)."""
         return [(e.lhs, e.rhs) for s in self.steps for e in s.equations if e.code]
 
+    def static_loads(self) -> list[float]:
+        """F_z per unit at rest: the given loads, or with dynamic loads the static part ``F_s`` of the load law."""
+        return [self.values[s] if not self.load_law else self.values[self.sym.by_name(f"F_s_{i + 1}")] for i, s in enumerate(self.loads)]
+
     def eliminated(self, expr, keep=()):
         """``expr`` with every intermediate variable replaced by its definition, except those in ``keep``."""
         keep = set(keep)
