@@ -187,7 +187,10 @@ def test_default_runs_are_bitwise_those_of_main_be9b802(name):
 
     The digests in tests/data/trace_digests.json are SHA-256 of each trace's
     columns from that commit's code on this project's machine kind; a change
-    that means to alter the traces says so and records new ones.
+    that means to alter the traces says so and records new ones. The MuJoCo
+    ones were recorded again when the wheel law moved the spin joint's damping
+    to the rolling spin and its rolling couple to the ground's lateral axis
+    (issue 29; every analytic digest is still main be9b802's).
     """
     ref = json.loads(DIGESTS.read_text())
     for e in engines.NAMES:

@@ -18,6 +18,7 @@ def test_cases_are_shipped():
     names = {p.stem for p in CASES}
     assert {"concic3_4A", "concic3_2p5A", "concic3_1p5A", "concic2_thesis", "six_wheel_manoeuvre", "four_ds_split"} <= names
     assert {"basic_straight", "basic_turn", "basic_start_from_rest", "concic3_free_contact"} <= names
+    assert {"four_ds_type_b", "six_wheel_roll"} <= names  # a Type B column and 4-DOF roll
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda p: p.stem)

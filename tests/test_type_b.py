@@ -11,6 +11,11 @@ the column. Steering by delta turns the wheel about the column's axis
     spin axis = cos(delta) y + sin(delta) (k x y) = (-sin delta cos l, cos delta, -sin delta sin l)
     camber: sin(gamma) = -sin(delta) sin(l);  ground heading: tan(psi) = cos(l) tan(delta)
 
+A thin wheel of radius R so cambered touches the floor at its rim's lowest
+point: with u, w orthonormal in the wheel plane, the rim point B + R (cos t u +
+sin t w) is lowest at t = atan2(-w_z, -u_z), which lies inwards of B by
+``R sin(l) sin(delta)`` across the heading (:func:`rim_point` finds it so).
+
 The analytic engine's planar reading keeps the ground heading and puts the
 contact point at ``A + d_eff (cos psi, sin psi)`` with ``d_eff = d cos l + L sin l``:
 the two differ off zero steering by the amount ``docs/model.md`` tabulates.
@@ -19,17 +24,20 @@ the two differ off zero steering by the amount ``docs/model.md`` tabulates.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from agv_mj.mujoco.law import WheelLaw
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import parse_spec
 from agv_mj.vehicle.prepared import prepare
 from helpers import driving, steered, vehicle
 
 LAM, D, L = 0.15, 0.02, 0.10
+R_WHEEL = 0.075  # tests/helpers.py's steered unit
 
 
 def closed_form(delta: float):
@@ -37,6 +45,15 @@ def closed_form(delta: float):
     centre = np.array([L * sl + D * cl * c, D * s, -L * cl + D * sl * c])
     axis = np.array([-s * cl, c, -s * sl])
     return centre, axis, math.asin(-s * sl), math.atan2(cl * s, c)
+
+
+def rim_point(centre: np.ndarray, axis: np.ndarray, R: float) -> np.ndarray:
+    """The lowest point of the circle of radius ``R`` about ``centre`` perpendicular to ``axis`` (any basis of the plane)."""
+    u = np.cross(axis, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(axis, u)
+    t = math.atan2(-w[2], -u[2])
+    return centre + R * (math.cos(t) * u + math.sin(t) * w)
 
 
 def planar_contact(delta: float) -> np.ndarray:
@@ -101,14 +118,30 @@ def _vehicle_b(model_options):
 
 @pytest.mark.parametrize("delta", [0.0, 0.3, -0.6, 1.2])
 def test_the_exact_reading_puts_the_contact_point_where_mujoco_does(delta):
-    """``type_b = "exact"``: the analytic engine's contact point is the real axis's (the closed form above); the heading is unchanged."""
+    """``type_b = "exact"``: the analytic engine's contact point is the real axis's rim point (the closed form above), and
+    MuJoCo's wheel law applies its forces there; the heading is unchanged."""
     from agv_mj.formats.options import ModelOptions
 
     v = _vehicle_b(ModelOptions(type_b="exact"))
     arr, i = v.arrays, v.names.index("f")
     psi = arr.effective_steer(np.full(arr.n, delta))
     ox, oy, _, _ = arr.contact_points(np.cos(psi)[None], np.sin(psi)[None])
-    np.testing.assert_allclose([ox[0, i], oy[0, i]], closed_form(delta)[0][:2], atol=1e-15)
+    centre, axis, _, _ = closed_form(delta)
+    rim = rim_point(centre, axis, R_WHEEL)
+    np.testing.assert_allclose([ox[0, i], oy[0, i]], rim[:2], atol=1e-15)
+    assert abs(rim[2] - (centre[2] - R_WHEEL * math.cos(math.asin(math.sin(delta) * math.sin(LAM))))) < 1e-15
+    gap = rim[:2] - centre[:2]  # inwards of B, across the heading, by R sin(lambda) sin(delta)
+    assert np.linalg.norm(gap) == pytest.approx(R_WHEEL * math.sin(LAM) * abs(math.sin(delta)), abs=1e-15)
+
+    sim = _sim()
+    m, d = sim.model, sim.initial_data()
+    sim.forks.set(m, np.array([delta]))
+    mujoco.mj_forward(m, d)
+    law = WheelLaw(sim.vehicle, m)
+    k = law.kinematics(d)
+    j = list(law.wheel_body).index(m.body("f_wheel").id)
+    contact = k["rP"][j] + d.subtree_com[law.root[j]] - d.site_xpos[m.site("f_A").id]
+    np.testing.assert_allclose(contact, rim, atol=1e-12)
 
 
 def test_exact_reading_numpy_and_compiled_agree():
@@ -135,3 +168,22 @@ def test_exact_reading_needs_ideal_steering():
 
     with pytest.raises(SpecError, match="type_b = 'exact': needs steering = 'ideal'"):
         agv_mj.prepare(_vehicle_b(ModelOptions()).spec, model=ModelOptions(type_b="exact", steering="servo"))
+
+
+def test_the_shipped_case_tells_the_readings_apart():
+    """compare/four_ds_type_b.toml passes its budget with the exact reading (tests/test_parity.py); with the thesis's
+    planar reading the same comparison fails it: the budget sees the millimetres the contact point moves."""
+    from dataclasses import replace
+
+    from agv_mj.compare.case import load_case
+    from agv_mj.compare.docs import case_result
+    from agv_mj.compare.run import compare
+
+    path = Path(__file__).parent.parent / "compare" / "four_ds_type_b.toml"
+    exact = case_result(path)
+    assert exact.ok, exact.failures()
+    case = load_case(path)
+    planar = compare(replace(case, file=replace(case.file, model=replace(case.file.model, type_b="planar"))))
+    assert not planar.ok
+    failing = {b.name for b in planar.budgets if not b.ok}
+    assert {"r_radps", "front_left.slip_rad"} <= failing

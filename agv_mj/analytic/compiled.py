@@ -30,6 +30,9 @@ NOUT = 7  # AGV_NOUT: slip, F_lat, F_long, F_z, omega, steer, current
 OK, NONFINITE, SINGULAR, BAD_MODEL = 0, 1, 2, 3
 _SIGNAL_KIND = {S.Constant: 1, S.Step: 2, S.Ramp: 3, S.Table: 4, S.Sine: 5}
 
+# agv_model's scalars after its int header (analytic.h): the vehicle's constants, the roll's, the load rule's.
+_SCALARS = ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "K_roll", "Ixz", "load_mh", "load_sprung", "gravity")
+
 _D = C.POINTER(C.c_double)
 _I = C.POINTER(C.c_int)
 
@@ -37,10 +40,7 @@ _I = C.POINTER(C.c_int)
 class _Model(C.Structure):
     _fields_ = [
         *[(f, C.c_int) for f in ("n", "nsw", "k", "nfree", "dynamic", "law")],
-        *[
-            (f, C.c_double)
-            for f in ("v_eps", "omega_eps", "m_R", "Sx", "Sy", "ms", "hs", "Cphi", "Lp", "load_mh", "load_sprung", "gravity")
-        ],
+        *[(f, C.c_double) for f in _SCALARS],
         *[(f, _I) for f in ("free_idx", "sw_idx", "is_driven", "is_ideal")],
         *[
             (f, _D)
@@ -48,7 +48,7 @@ class _Model(C.Structure):
         ],
         *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
         ("exact_b", _I),
-        *[(f, _D) for f in ("b_foot", "b_arm")],
+        *[(f, _D) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2")],
     ]
 
 
@@ -164,10 +164,7 @@ class CompiledModel:
             m_R=a.m_R,
             Sx=float(a.S_R[0]),
             Sy=float(a.S_R[1]),
-            ms=a.ms,
-            hs=a.hs,
-            Cphi=a.Cphi,
-            Lp=a.Lp,
+            **{f: getattr(a, f) for f in ("ms", "hs", "Cphi", "K_roll", "Ixz", "Lp")},
             load_mh=b.mass_kg * b.cg_height_m,
             load_sprung=b.sprung_mass_kg * GRAVITY_MPS2 * b.sprung_cg_above_roll_axis_m,
             gravity=GRAVITY_MPS2,
@@ -183,8 +180,7 @@ class CompiledModel:
             P=d("P", P),
             M0=d("M0", a.M0),
             exact_b=i("exact_b", a.exact_b),
-            b_foot=d("b_foot", a.b_foot),
-            b_arm=d("b_arm", a.b_arm),
+            **{f: d(f, getattr(a, f)) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2")},
         )
         self._keep = keep
         self.nstate = model.nstate

@@ -43,7 +43,7 @@ from agv_mj.analytic.compiled import CompiledModel
 from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import GRAVITY_MPS2, VehicleSpec
 from agv_mj.vehicle import loads, wheel_law
-from agv_mj.vehicle.mass import mass_matrix, partials
+from agv_mj.vehicle.mass import add_roll_mass, mass_matrix, partials
 from agv_mj.vehicle.prepared import PreparedVehicle, prepare
 
 # Index of the first few state entries.
@@ -139,27 +139,43 @@ class Model:
         c, s, px, py, ox, oy, psidot = w["c"], w["s"], w["px"], w["py"], w["ox"], w["oy"], w["psidot"]
         E = partials(ar, px, py, ox, oy)
         g = c[..., None] * E[:, :, 0, :] + s[..., None] * E[:, :, 1, :]
-        # Velocity part of the wheel centres' accelerations, and of the spin rate's rate (h . a + (r + psi') n . V).
+        # Velocity part of the contact points' accelerations, and of the spin rate's rate (h . a + (r + psi') n . V).
         spin = 2.0 * r * psidot + psidot**2
         a0x = -r * v - r**2 * px - spin * ox
         a0y = r * u - r**2 * py - spin * oy
         a_l0 = c * a0x + s * a0y + (r + psidot) * w["v_lat"]
+        # The wheels' masses at their centres: the contact points but on an exactly read Type B column.
+        Em, m0x, m0y = E, a0x, a0y
+        if ar.exact_b.any():
+            mox, moy, mpx, mpy = ar.contact_points(c, s, rim=False)
+            Em = partials(ar, mpx, mpy, mox, moy)
+            m0x = -r * v - r**2 * mpx - spin * mox
+            m0y = r * u - r**2 * mpy - spin * moy
         F_h = fo["F_drive"] + fo["F_roll"]
         Fx = c * F_h - s * fo["F_n"]
         Fy = s * F_h + c * fo["F_n"]
         # Generalised forces: contacts, the wheels' own inertia, spin, the rigid part, roll, servos.
         f = np.einsum("bnik,bni->bk", E, np.stack([Fx, Fy], axis=-1))
-        f -= np.einsum("n,bnik,bni->bk", ar.m_w, E, np.stack([a0x, a0y], axis=-1))
+        f -= np.einsum("n,bnik,bni->bk", ar.m_w, Em, np.stack([m0x, m0y], axis=-1))
         f -= np.einsum("n,bnk,bn->bk", ar.k_spin, g, a_l0)
+        if ar.exact_b.any():  # the cambered wheel's spin-yaw coupling I_B a_z / R (mass.mass_matrix)
+            cc = ar.I_B * ar.axle_z(c, s) / ar.R
+            f[:, 3] -= np.sum(cc * a_l0, axis=1)
         r1, u1, v1 = r[:, 0], u[:, 0], v[:, 0]
         Sx, Sy = ar.S_R
-        f[:, 0] += ar.m_R * r1 * v1 + r1**2 * Sx - ar.ms * ar.hs * r1 * p
+        f[:, 0] += ar.m_R * r1 * v1 + r1**2 * Sx
         f[:, 1] += -ar.m_R * r1 * u1 + r1**2 * Sy
-        f[:, 2] += ar.ms * GRAVITY_MPS2 * ar.hs * phi - ar.Cphi * phi - ar.Lp * p + ar.ms * ar.hs * r1 * u1
+        f[:, 2] += -ar.Cphi * phi - ar.Lp * p
         f[:, 3] += -r1 * (Sx * u1 + Sy * v1)
+        if ar.ms > 0:  # the sprung body rolled by phi, exactly (docs/model.md; the thesis's eq. 3.14 is its phi -> 0 limit)
+            sp, cp, ms_hs, K = np.sin(phi), np.cos(phi), ar.ms * ar.hs, ar.K_roll
+            f[:, 0] += -2.0 * ms_hs * cp * r1 * p
+            f[:, 1] += -ms_hs * sp * (p * p + r1 * r1)
+            f[:, 2] += ms_hs * GRAVITY_MPS2 * sp + ms_hs * cp * r1 * u1 + K * r1 * r1 * sp * cp
+            f[:, 3] += ms_hs * sp * r1 * v1 - 2.0 * K * sp * cp * r1 * p - ar.Ixz * sp * p * p
         if self.nsw:
             f[:, 4:] += fo["tau"][:, ar.sw_idx]
-        M = mass_matrix(ar, c, s, E)
+        M = add_roll_mass(ar, phi, mass_matrix(ar, c, s, E, Em))
         fr = ar.free
         a = np.zeros((B, ar.k))
         a[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], f[:, fr][..., None])[..., 0]
@@ -167,6 +183,8 @@ class Model:
         # less what spins the wheel (and rotor) up, k (a_l0 + g . a).
         a_l = a_l0 + np.einsum("bnk,bk->bn", g, a)
         fo["F_ground_long"] = F_h - ar.k_spin * a_l
+        if ar.exact_b.any():
+            fo["F_ground_long"] = fo["F_ground_long"] - cc * a[:, 3:4]
         return a, w, fo, F_z
 
     def steering_jump(self, q, steer_before, steer_after):
@@ -196,8 +214,15 @@ class Model:
 
         _, _, _, g0 = g_of(psi0)
         c1, s1, E1, g1 = g_of(psi1)
-        M = mass_matrix(a, c1, s1, E1)
-        rhs = np.einsum("bkl,bl->bk", M, w) + np.einsum("n,bnk,bn->bk", a.k_spin * changed, g1, np.einsum("bnk,bk->bn", g0 - g1, w))
+        Em1 = None
+        if a.exact_b.any():
+            mox, moy, mpx, mpy = a.contact_points(c1, s1, rim=False)
+            Em1 = partials(a, mpx, mpy, mox, moy)
+        M = add_roll_mass(a, q[:, IPHI], mass_matrix(a, c1, s1, E1, Em1))
+        dw = np.einsum("bnk,bk->bn", g0 - g1, w)
+        rhs = np.einsum("bkl,bl->bk", M, w) + np.einsum("n,bnk,bn->bk", a.k_spin * changed, g1, dw)
+        if a.exact_b.any():  # the spin's impulse also reaches the yaw through a cambered axle
+            rhs[:, 3] += np.sum(changed * a.I_B * a.axle_z(c1, s1) / a.R * dw, axis=1)
         fr = a.free
         w1 = w.copy()
         w1[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], rhs[:, fr][..., None])[..., 0]

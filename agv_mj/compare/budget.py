@@ -17,7 +17,9 @@ uncertainty of the extrapolation itself and 1e-9 of the signal's size. The
 extrapolation's uncertainty is the larger of half its last correction and the
 disagreement of the two extrapolations the runs allow (from h and h/2, and
 from h/2 and h/4): where MuJoCo's error is not yet one clean power of h, the
-two disagree by about the error that is left. Samples in the first ``SETTLE_TAUS`` slip time constants
+two disagree by about the error that is left; and the spread between the
+extrapolations at the integrator's nominal order 1 and at the observed order
+(0 where they agree: MuJoCo's limit lies between them). Samples in the first ``SETTLE_TAUS`` slip time constants
 after an input jump are left out: there MuJoCo's slip law (a first-order lag of
 time constant ``tau = 2 h``) still carries ``exp(-t / tau)`` of the jump, an
 error that is not a power of ``h`` and that extrapolation cannot remove (the
@@ -77,7 +79,10 @@ def budget(name: str, a: np.ndarray, m: list[np.ndarray], model_difference: floa
     star = m4 + (m4 - m2) / (2.0**p - 1.0)
     star12 = m2 + (m2 - m1) / (2.0**p - 1.0)
     scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(m1))), 1e-300)
-    floor = max(0.5 * d24 / (2.0**p - 1.0), float(np.max(np.abs(star12 - star)))) + 1e-9 * scale
+    # MuJoCo's integrator is first order: where the observed order is not 1, its limit lies between the extrapolations
+    # at order 1 and at the observed order, so their spread is part of the uncertainty too (0 where p = 1).
+    star1 = m4 + (m4 - m2)
+    floor = max(0.5 * d24 / (2.0**p - 1.0), float(np.max(np.abs(star12 - star))), float(np.max(np.abs(star1 - star)))) + 1e-9 * scale
     err = np.abs(a - m1)
     k = int(np.argmax(err))
     return Budget(
@@ -95,7 +100,7 @@ def budget(name: str, a: np.ndarray, m: list[np.ndarray], model_difference: floa
     )
 
 
-SETTLE_TAUS = 20.0  # exp(-20) = 2e-9 of a jump is left after this many slip time constants
+SETTLE_TAUS = 25.0  # exp(-25) = 1.4e-11 of a jump is left after this many slip time constants: below the floor's 1e-9
 
 
 def at_jumps(t: np.ndarray, jumps, settle_s: float = 0.0) -> np.ndarray:

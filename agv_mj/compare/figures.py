@@ -285,6 +285,41 @@ def roll_figure(result, path: Path) -> Path:
     return _save(fig, path)
 
 
+def type_b_figure(result, path: Path) -> Path:
+    """The Type B case: both engines with the exact column, beside the analytic engine's planar reading of the same vehicle."""
+    from dataclasses import replace
+
+    from agv_mj import engines
+    from agv_mj.vehicle.prepared import prepare
+
+    case = result.case
+    planar_vehicle = prepare(case.spec, replace(case.model, type_b="planar"))
+    planar = engines.simulate(
+        planar_vehicle, case.schedule, engine="analytic", analytic=case.analytic, duration_s=case.duration_s, output_dt_s=case.output_dt_s
+    )
+    fig, axes = _panels(f"{case.name}: |difference| from the analytic engine's exact Type B reading", 4)
+    a, (half, quarter) = result.analytic, result.refined
+    t = a["time_s"]
+    for ax, col, ylabel in (
+        (axes[0], "r_radps", "yaw rate r [rad/s]"),
+        (axes[1], "v_mps", "lateral speed v [m/s]"),
+        (axes[2], "front_left.slip_rad", "front-left slip angle [rad]"),
+        (axes[3], "yaw_rad", "yaw [rad]"),
+    ):
+        floor = 1e-9 * float(np.max(np.abs(a[col])))  # keep the log scale readable where a difference is 0
+        m0 = 2.0 * quarter[col] - half[col]  # MuJoCo's first-order discretisation extrapolated away (h/2, h/4)
+        ax.semilogy(t, np.maximum(np.abs(m0 - a[col]), floor), color="tab:blue", lw=1.2, label="MuJoCo, exact column (step -> 0)")
+        ax.semilogy(
+            t, np.maximum(np.abs(planar[col] - a[col]), floor), color="k", lw=1.2, ls=":", label="analytic, thesis's planar reading"
+        )
+        ax.set_ylabel(f"|diff| {ylabel}")
+    for ax in axes:
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
 def write_all(out: str | Path) -> list[Path]:
     """Every figure into ``out`` (created)."""
     from agv_mj.compare.docs import case_result
@@ -295,9 +330,11 @@ def write_all(out: str | Path) -> list[Path]:
     cur = case_result(CASES / "concic3_currents.toml")
     c2 = case_result(CASES / "concic2_thesis.toml")
     roll = case_result(CASES / "six_wheel_roll.toml")
+    type_b = case_result(CASES / "four_ds_type_b.toml")
     return [
         *concic3_figures(out, c4, cur),
         *concic2_figures(out, c2),
         regularisation_bias(out / "regularisation_bias.png"),
         roll_figure(roll, out / "six_wheel_roll.png"),
+        type_b_figure(type_b, out / "four_ds_type_b.png"),
     ]

@@ -163,11 +163,13 @@ class _Deriver(KaneInertia):
             f"N_var = n_d + n_s + 2 n_ds = {c['N_var']} (eq. 4.1)"
         )
         self.xb, self.yb, self.ox, self.oy, self.head = [], [], [], [], []
+        self.mass_offset = []  # the wheel centre's offset from A where it is not the contact point's (exact Type B)
+        self.axle_z = []  # the axle's vertical part -sin(lambda) sin(delta) of a cambered wheel (exact Type B), else 0
         for i, u in enumerate(spec.units):
             xa = self.upar("x_a", "x_{a_{{i}}}", i, a.ax[i])
             ya = self.upar("y_a", "y_{a_{{i}}}", i, a.ay[i])
             psi = self.psi[i]
-            head = psi
+            head, mass, axle_z = psi, None, sp.Integer(0)  # mass: the wheel centre's offset where it is not the contact point's
             if u.kind == "driving":
                 ox = oy = sp.Integer(0)
             elif u.kind == "caster":
@@ -185,8 +187,13 @@ class _Deriver(KaneInertia):
                     head = S.unit("delta_e", r"\delta_{e_{{i}}}", i + 1)
                     self._defs[head] = sp.atan(sp.cos(lam) * sp.tan(psi))
                     st.add(head, self._defs[head], "2.18", "effective steering angle of a Type B column")
-                if a.exact_b[i]:  # the offset d turns about the inclined axis, the column's foot L sin(lambda) ahead of A
-                    ox, oy = L * sp.sin(lam) + d * sp.cos(lam) * sp.cos(psi), d * sp.sin(psi)
+                if a.exact_b[i]:  # the offset d turns about the inclined axis, the column's foot L sin(lambda) ahead of A;
+                    # the cambered wheel touches at its rim's lowest point, R sin(lambda) sin(delta) inwards of B
+                    R = self.upar("R", "R_{{i}}", i, a.R[i], positive=True)
+                    rim = R * sp.sin(lam) * sp.sin(psi)
+                    axle_z = -sp.sin(lam) * sp.sin(psi)
+                    mass = (L * sp.sin(lam) + d * sp.cos(lam) * sp.cos(psi), d * sp.sin(psi))
+                    ox, oy = mass[0] + rim * sp.sin(head), mass[1] - rim * sp.cos(head)
                 else:
                     Delta = S.unit("Delta", r"\Delta_{{i}}", i + 1)
                     st.add(Delta, d * sp.cos(lam) + L * sp.sin(lam), "4.2b", "effective offset")
@@ -195,6 +202,8 @@ class _Deriver(KaneInertia):
             self.head.append(head)
             self.ox.append(ox)
             self.oy.append(oy)
+            self.mass_offset.append(mass)
+            self.axle_z.append(axle_z)
             xb = st.add(S.unit("x_b", "x_{b_{{i}}}", i + 1), xa + ox, "4.2")
             yb = st.add(S.unit("y_b", "y_{b_{{i}}}", i + 1), ya + oy, "4.2")
             self.xb.append(xb)
@@ -306,7 +315,8 @@ class _Deriver(KaneInertia):
             Cp = self.par("C_phi", r"C_{\varphi}", a.Cphi)
             Lp = self.par("L_p", "L_{p}", a.Lp)
             g = self.par("g", "g", GRAVITY_MPS2)
-            self.sumL = st.add(S("Sum_L", r"\Sigma_{L}"), ms * g * hs * self.phi - Cp * self.phi - Lp * self.p, "4.25")
+            # the gravity moment of the rolled sprung mass, exactly (sin(phi); the thesis linearises)
+            self.sumL = st.add(S("Sum_L", r"\Sigma_{L}"), ms * g * hs * sp.sin(self.phi) - Cp * self.phi - Lp * self.p, "4.25")
         else:
             self.sumL = sp.Integer(0)
         self.sumN = st.add(

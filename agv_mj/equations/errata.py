@@ -92,4 +92,10 @@ ERRATA = (
     Erratum("5.2.19", "- (F_f4 sin zeta_4 + F_c4 sin(...)) k", "(-F_f4 sin zeta_4 + F_c4 sin(...)) k", "x_a4 Y_4; eq. 5.2.21 prints it so"),
     Erratum("5.2.20", "m u'' = Sum X, I_x r'' = Sum N", "m u' = Sum X, I_z r' = Sum N", "first derivatives of the speeds; the yaw inertia"),
     Erratum("5.2.9", "f_r3 = k_1 (1 + k_2 v_xyA4)", "f_r3 = k_1 (1 + k_2 v_xyA3)", "each caster's own speed"),
+    Erratum(
+        "3.14, 4.27 (4 DOF)",
+        "Sum X = m(u' - r v) - m_s h_s r p",
+        "Sum X = m(u' - r v) - 2 m_s h_s r p cos(phi) + ..., the sprung body rolled exactly",
+        "the sprung centre moves sideways at h_s p in the turning frame: its Coriolis acceleration is 2 r h_s p",
+    ),
 )

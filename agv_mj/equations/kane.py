@@ -54,32 +54,52 @@ class KaneInertia:
             if u.kind != "driving":
                 if a.m_w[i]:
                     mw = self.upar("m_w", "m_{w_{{i}}}", i, a.m_w[i])
-                    point(mw, self._pos(i)[0], self._pos(i)[1])
+                    point(mw, *self._mass_pos(i))
                 Iz = self.upar("I_z", "I_{z_{{i}}}", i, a.izz_u[i])
                 rotor(Iz, self.g + self.rate[i])
             if a.k_spin[i]:
                 R = self.S.by_name(f"R_{i + 1}")
                 IB = self.upar("I_B", "I_{B_{{i}}}", i, a.I_B[i])
-                Is = IB + (self.upar("J", "J_{{i}}", i, a.J[i]) * self.S.by_name(f"N_{i + 1}") ** 2 if a.is_driven[i] else 0)
-                rotor(Is, self._explicit_vl(i).xreplace(subs_v) / R)
-        if self.spec.dof == 4:  # the sprung mass on its roll axis, thesis eq. 4.27 in ISO 8855
+                rotor_inertia = self.upar("J", "J_{{i}}", i, a.J[i]) * self.S.by_name(f"N_{i + 1}") ** 2 if a.is_driven[i] else 0
+                omega = self._explicit_vl(i).xreplace(subs_v) / R
+                if self.axle_z[i] == 0:
+                    rotor(IB + rotor_inertia, omega)
+                else:  # a cambered axle turns with the yaw: the wheel spins at omega + a_z r about it (the rotor at omega)
+                    rotor(IB, omega + self.axle_z[i] * self.g)
+                    rotor(rotor_inertia, omega)
+        if self.spec.dof == 4:  # the sprung mass on its roll axis (its translation at phi = 0 is the rigid part's)
             ms, hs = S.by_name("m_s"), S.by_name("h_s")
             Ix = self.par("I_x", "I_{x}", a.Ix)
             Ixz = self.par("I_xz", "I_{xz}", a.Ixz)
             ud, vd, pd, gd = self.accels[:4]
-            Fstar[0] += -ms * hs * self.g * self.p
-            Fstar[1] += ms * hs * pd
-            Fstar[2] += -(Ix * pd - ms * hs * (vd + self.g * self.u) - Ixz * gd)
-            Fstar[3] += Ixz * pd
+            r, p = self.g, self.p
+            if a.ms > 0:  # rolled by phi exactly: its centre h_s sin(phi) aside, its inertia turned (docs/model.md)
+                K = self.par("K_phi", r"K_{\varphi}", a.K_roll)
+                s, c = sp.sin(self.phi), sp.cos(self.phi)
+                Fstar[0] += -ms * hs * (s * gd + 2 * c * r * p)
+                Fstar[1] += -ms * hs * (-c * pd + s * p**2 + s * r**2)
+                Fstar[2] += ms * hs * c * (vd + r * self.u) - Ix * pd + Ixz * c * gd + K * r**2 * s * c
+                Fstar[3] += -ms * hs * s * (ud - r * self.v) - K * s**2 * gd - 2 * K * s * c * r * p + Ixz * c * pd - Ixz * s * p**2
+            else:  # thesis eq. 4.27 in ISO 8855 (no sprung mass: only the roll inertia)
+                Fstar[2] += -(Ix * pd - Ixz * gd)
+                Fstar[3] += Ixz * pd
         A = sp.Matrix(k, k, lambda r, c: sp.factor_terms(sp.expand(-sp.diff(Fstar[r], self.accels[c]))))
         zero = {x: 0 for x in self.accels}
         D = sp.Matrix([sp.factor_terms(sp.expand(f.xreplace(zero))) for f in Fstar])
         return A, D
 
     def _pos(self, i):
-        """A unit's wheel centre as an explicit function of its angle (for Kane's partial velocities)."""
+        """A unit's contact point as an explicit function of its angle (for Kane's partial velocities)."""
         xa, ya = self.S.by_name(f"x_a_{i + 1}"), self.S.by_name(f"y_a_{i + 1}")
         return xa + self._explicit(self.ox[i]), ya + self._explicit(self.oy[i])
+
+    def _mass_pos(self, i):
+        """A unit's wheel centre (its mass): the contact point but on an exactly read Type B column."""
+        if self.mass_offset[i] is None:
+            return self._pos(i)
+        xa, ya = self.S.by_name(f"x_a_{i + 1}"), self.S.by_name(f"y_a_{i + 1}")
+        mox, moy = self.mass_offset[i]
+        return xa + self._explicit(mox), ya + self._explicit(moy)
 
     def _explicit(self, e):
         """``e`` with the step-1 intermediates (effective angles and offsets) written out."""

@@ -52,8 +52,9 @@ class ModelOptions:
         "planar",
         cli="--type-b",
         doc="Type B columns in the analytic engine: planar: the thesis's reading (the effective offset turned about joint A, eqs. "
-        "2.17-2.18); exact: the contact point of the real inclined axis (only the offset d swings, about the column's foot; "
-        "docs/model.md). MuJoCo always turns the real axis. exact needs steering = 'ideal'.",
+        "2.17-2.18); exact: the contact point of the real inclined axis (the offset d swings about the column's foot and the "
+        "cambered wheel touches at its rim's lowest point; docs/model.md). MuJoCo always turns the real axis. exact needs "
+        "steering = 'ideal'.",
     )
     steering: Literal["ideal", "servo"] = decl(
         "ideal",

@@ -186,10 +186,9 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
         sp.explicitinertial = True
         sp.mass = lay.sprung_mass_kg
         sp.ipos = [0, 0, b.sprung_cg_above_roll_axis_m]
-        ix = b.roll_inertia_kgm2 - lay.sprung_mass_kg * b.sprung_cg_above_roll_axis_m**2
-        izz_s = lay.sprung_yaw_inertia_kgm2
+        ix, iy, iz = lay.sprung_inertia_kgm2(b.roll_inertia_kgm2, b.sprung_cg_above_roll_axis_m)
         # MuJoCo's full inertia holds the tensor entry -sum(x z dm) = -I_xz.
-        sp.fullinertia = [max(ix, 1e-9), ix + izz_s + 1e-9, izz_s + 1e-9, 0.0, -b.roll_yaw_product_kgm2, 0.0]
+        sp.fullinertia = [max(ix, 1e-9), iy + 1e-9, iz + 1e-9, 0.0, -b.roll_yaw_product_kgm2, 0.0]
         sp.add_geom(
             name="sprung_box",
             type=mujoco.mjtGeom.mjGEOM_BOX,

@@ -1,16 +1,21 @@
 """The thesis's wheel law inside MuJoCo: the Python reference of the native plugin.
 
-Each step, per wheel, from MuJoCo's state: the wheel centre B, the contact
-point C straight below it (the lowest point of the collision sphere), the
-heading ``h`` (spin axis x up, on the ground) and lateral ``n = z x h``. With
-``v_B`` the velocity of B and ``v_C`` that of the wheel's material point at C:
+Each step, per wheel, from MuJoCo's state: the wheel centre B, the heading
+``h`` (spin axis x up, on the ground), lateral ``n = z x h``, and the contact
+point P: the rim's lowest point ``B + R e`` with ``e = (a_z a - z) / cos(gamma)``
+(``a`` the spin axis, ``sin(gamma) = a_z`` its camber), which is straight below
+B for an upright wheel and ``R a_z`` across for a cambered one (a Type B
+column, docs/model.md). With ``v_P`` the velocity of the fork's point at P and
+``v_C`` that of the wheel's material point there (``v_P`` plus the spin's
+``R omega h``):
 
 * lateral force ``-C_alpha alpha`` with the analytic engine's regularised
-  ``alpha(h.v_B, n.v_B)`` (casters: Coulomb ``-k_cn F_z sat(n.v_B)``);
-* rolling resistance ``F_roll = -f_r F_z sat(h.v_B)``, applied as the moment
-  ``R F_roll`` about the spin axis (the physical cause: the normal force sits
-  ahead of the axle). A force at the contact would do no work on a rolling
-  wheel; the moment makes the ground force ``F_slip`` carry it to the vehicle
+  ``alpha(h.v_P, n.v_P)`` (casters: Coulomb ``-k_cn F_z sat(n.v_P)``);
+* rolling resistance ``F_roll = -f_r F_z sat(h.v_P)``, applied as the couple
+  ``R F_roll n`` about the ground's lateral axis (the physical cause: the
+  normal force sits ahead of the contact, so the couple is horizontal, also
+  on a cambered wheel). A force at the contact would do no work on a rolling
+  wheel; the couple makes the ground force ``F_slip`` carry it to the vehicle
   as the analytic engine's ``-f_r F_z``;
 * longitudinal pure rolling by a stiff slip law ``-c (h.v_C)``: MuJoCo has
   no nonholonomic constraint, so the wheel's spin is tied to the ground by a
@@ -18,12 +23,19 @@ heading ``h`` (spin axis x up, on the ground) and lateral ``n = z x h``. With
   ``k_spin = (I_B + armature) / R^2`` and ``tau_slip`` (default 2 time steps,
   explicit-stable) the time in which a slip velocity decays; ``tau_slip -> 0``
   is pure rolling. The reflected inertia then appears by itself through the
-  spinning wheel and the motor armature.
+  spinning wheel and the motor armature;
+* the spin joint's damping ``D`` (the motor's viscous and back-EMF damping,
+  which MuJoCo applies implicitly as ``-D omega``) moved to the rolling spin:
+  ``-D (h.v_C) / R`` on the spin dof makes it ``-D v_long / R``, so the slip
+  speed the tie needs does not brake the motor.
 
-The force ``F_slip h + F_lat n`` is applied at C on the wheel body, the
-rolling moment about its axle: the wrench is projected on the motion
-subspaces ``cdof`` of the dofs that move the wheel (its dof chain up to the
-root) and added to ``qfrc_passive``, as the plugin does.
+The force ``F_slip h + F_lat n`` is applied at P on the wheel body, with the
+rolling couple: the wrench is projected on the motion subspaces ``cdof`` of
+the dofs that move the wheel (its dof chain up to the root) and added to
+``qfrc_passive``, as the plugin does. (With contact loads the normal force
+acts at the collision sphere's lowest point, straight below B: on a cambered
+wheel ``R sin(gamma)`` beside P, a moment about the heading that the planar
+model has no place for.)
 
 Normal load ``F_z``: ``prescribed`` (the spec's load model, as the analytic
 engine) or ``contact`` (MuJoCo's normal contact force on the wheel, read after
@@ -207,8 +219,10 @@ class WheelLaw:
         self.n, self.v_eps, self.law = c.n, c.v_eps, c.law
         self.wheel_body, self.geom, self.spin_dof = ids.wheel_body, ids.geom, ids.spin_dof
         self.root = model.body_rootid[self.wheel_body]
+        self.parent = model.body_parentid[self.wheel_body]
         self.unit_of_geom = {int(g): i for i, g in enumerate(self.geom)}
         self.chains = [dof_chain(model, int(b)) for b in self.wheel_body]
+        self.spin_damping = np.array([model.dof_damping[ch[0]] for ch in self.chains])
         self.C_alpha, self.k_cn, self.k1, self.k2 = c.C_alpha, c.k_cn, c.k1, c.k2
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
@@ -222,20 +236,24 @@ class WheelLaw:
         h = np.stack([axis[:, 1] / hn, -axis[:, 0] / hn, np.zeros(self.n)], axis=1)
         nvec = np.stack([-h[:, 1], h[:, 0], np.zeros(self.n)], axis=1)
         w, vlin = d.cvel[b, :3], d.cvel[b, 3:]
+        wf = d.cvel[self.parent, :3]  # the fork's (or chassis's) rotation: no spin
         rB = xpos - d.subtree_com[self.root]
+        # Contact point: the rim's lowest point, B + R e with e = (a_z a - z) / cos(gamma): R a_z n across, -R cos(gamma) down.
+        cg = np.sqrt(1 - axis[:, 2] * axis[:, 2])
+        off = np.stack([self.R * axis[:, 2] * nvec[:, 0], self.R * axis[:, 2] * nvec[:, 1], -self.R * cg], axis=1)
         vB = vlin + _cross(w, rB)
-        rC = np.zeros((self.n, 3))
-        rC[:, 2] = -self.R
-        vC = vB + _cross(w, rC)
+        vP = vB + _cross(wf, off)
+        vC = vB + _cross(w, off)
         return dict(
             axis=axis,
             h=h,
             n=nvec,
-            rB=rB,
-            v_long=h[:, 0] * vB[:, 0] + h[:, 1] * vB[:, 1],
-            v_lat=nvec[:, 0] * vB[:, 0] + nvec[:, 1] * vB[:, 1],
+            rP=rB + off,
+            cg=cg,
+            v_long=h[:, 0] * vP[:, 0] + h[:, 1] * vP[:, 1],
+            v_lat=nvec[:, 0] * vP[:, 0] + nvec[:, 1] * vP[:, 1],
             v_slip=h[:, 0] * vC[:, 0] + h[:, 1] * vC[:, 1],
-            speed=np.sqrt(vB[:, 0] * vB[:, 0] + vB[:, 1] * vB[:, 1]),
+            speed=np.sqrt(vP[:, 0] * vP[:, 0] + vP[:, 1] * vP[:, 1]),
         )
 
     def forces(self, d: mujoco.MjData) -> dict:
@@ -253,16 +271,16 @@ class WheelLaw:
         """The passive callback body: add the wheel forces to ``qfrc_passive`` (wheel by wheel in body order, as the plugin)."""
         f = self.forces(d)
         F = f["F_long"][:, None] * f["h"] + f["F_lat"][:, None] * f["n"]
-        T = (f["F_roll"] * self.R)[:, None] * f["axis"]
-        rP = f["rB"].copy()
-        rP[:, 2] = rP[:, 2] - self.R
-        tc = _cross(rP, F) + T
+        T = (f["F_roll"] * self.R / f["cg"])[:, None] * f["n"]  # the rolling couple about the ground's lateral axis: R F_roll on the axle
+        tc = _cross(f["rP"], F) + T
         for i in range(self.n):
             ch = self.chains[i]
             cd = d.cdof[ch]
             d.qfrc_passive[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (
                 cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2]
             )
+            # The spin joint's damping moved from the wheel's spin to the rolling spin v_long / R (the plugin's arithmetic).
+            d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""

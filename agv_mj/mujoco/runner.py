@@ -190,9 +190,14 @@ def trace_from_sensors(
     hx, hy = axis[..., 1] / hn, -axis[..., 0] / hn
     c = readout.constants
     R = c.R
-    # Contact material point: v_C = v_B + omega x (0, 0, -R).
-    vCx, vCy = vB[..., 0] - om[..., 1] * R, vB[..., 1] + om[..., 0] * R
-    v_long, v_lat = hx * vB[..., 0] + hy * vB[..., 1], -hy * vB[..., 0] + hx * vB[..., 1]
+    # Contact point (the law's): the rim's lowest point, B + (R a_z n, -R cos(gamma)); the fork's point there
+    # moves with the wheel's rotation less its spin, the wheel's material point with all of it.
+    az = axis[..., 2]
+    offx, offy, offz = R * az * -hy, R * az * hx, -R * np.sqrt(1 - az * az)
+    wf = om - spin[..., None] * axis
+    vPx, vPy = vB[..., 0] + (wf[..., 1] * offz - wf[..., 2] * offy), vB[..., 1] + (wf[..., 2] * offx - wf[..., 0] * offz)
+    vCx, vCy = vB[..., 0] + (om[..., 1] * offz - om[..., 2] * offy), vB[..., 1] + (om[..., 2] * offx - om[..., 0] * offz)
+    v_long, v_lat = hx * vPx + hy * vPy, -hy * vPx + hx * vPy
     law, eps = c.law, c.v_eps
     alpha = wheel_law.slip_angle(v_long, v_lat, eps, law)
     F_lat = wheel_law.lateral_force(alpha, c.C_alpha) + wheel_law.coulomb_side_force(v_lat, F_z, c.k_cn, eps, law)

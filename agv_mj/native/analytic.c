@@ -81,6 +81,9 @@ static double just_before(double t) { return nextafter(t, -INFINITY); }
 typedef struct {
   double psi[AGV_MAX_UNITS], c[AGV_MAX_UNITS], s[AGV_MAX_UNITS];
   double ox[AGV_MAX_UNITS], oy[AGV_MAX_UNITS], px[AGV_MAX_UNITS], py[AGV_MAX_UNITS];
+  // The wheel centre (its mass): the contact point but on an exactly read Type B column.
+  double mx[AGV_MAX_UNITS], my[AGV_MAX_UNITS], mpx[AGV_MAX_UNITS], mpy[AGV_MAX_UNITS];
+  double sd[AGV_MAX_UNITS];  // sin(delta) of an exactly read Type B column (its axle's a_z = -sin(lambda) sin(delta)), else 0
   double psidot[AGV_MAX_UNITS];
   double steer[AGV_MAX_UNITS];  // the steering input the headings are for
   int col[AGV_MAX_UNITS];       // column of the unit's own rate in w, -1: none
@@ -94,14 +97,21 @@ static void place(const agv_model* m, Geometry* g, int i, double psi) {
   g->s[i] = s;
   if (m->exact_b[i]) {  // the real inclined axis: the column angle from the heading, tan(psi) = cos(lambda) tan(delta)
     const double cl = m->cos_lam[i], den = sqrt(cl * cl * c * c + s * s);
-    g->ox[i] = m->b_foot[i] + m->b_arm[i] * cl * (cl * c / den);
-    g->oy[i] = m->b_arm[i] * (s / den);
+    // B's ground point (the wheel's mass), then the cambered rim's lowest point: -R sin(lambda) sin(delta) along (-s, c).
+    g->sd[i] = s / den;
+    g->mx[i] = m->b_foot[i] + m->b_arm[i] * cl * (cl * c / den);
+    g->my[i] = m->b_arm[i] * (s / den);
+    g->ox[i] = g->mx[i] + m->b_rim[i] * s * (s / den);
+    g->oy[i] = g->my[i] - m->b_rim[i] * c * (s / den);
   } else {
-    g->ox[i] = d * (m->c1[i] * c - m->c2[i] * s);
-    g->oy[i] = d * (m->c1[i] * s + m->c2[i] * c);
+    g->sd[i] = 0.0;
+    g->ox[i] = g->mx[i] = d * (m->c1[i] * c - m->c2[i] * s);
+    g->oy[i] = g->my[i] = d * (m->c1[i] * s + m->c2[i] * c);
   }
   g->px[i] = m->ax[i] + g->ox[i];
   g->py[i] = m->ay[i] + g->oy[i];
+  g->mpx[i] = m->ax[i] + g->mx[i];
+  g->mpy[i] = m->ay[i] + g->my[i];
 }
 
 static void geometry(const agv_model* m, const double* q, const double* steer, Geometry* g) {
@@ -130,6 +140,7 @@ static void geometry(const agv_model* m, const double* q, const double* steer, G
 typedef struct {
   int ne, idx[4];
   double ex[4], ey[4], g[4];
+  double mx[4], my[4];  // the same for the wheel centre (its mass)
 } Partials;
 
 static void partials(const Geometry* g, int i, Partials* e) {
@@ -140,14 +151,42 @@ static void partials(const Geometry* g, int i, Partials* e) {
   e->idx[2] = 3, e->ex[2] = -g->py[i], e->ey[2] = g->px[i];
   if (e->ne == 4) e->idx[3] = g->col[i], e->ex[3] = -g->oy[i], e->ey[3] = g->ox[i];
   for (int a = 0; a < e->ne; a++) e->g[a] = c * e->ex[a] + s * e->ey[a];
+  for (int a = 0; a < e->ne; a++) e->mx[a] = e->ex[a], e->my[a] = e->ey[a];
+  e->mx[2] = -g->mpy[i], e->my[2] = g->mpx[i];
+  if (e->ne == 4) e->mx[3] = -g->my[i], e->my[3] = g->mx[i];
 }
 
-// M += m_w E^T E + k_spin g g^T of one unit.
-static void add_unit_mass(const agv_model* m, int i, const Partials* e, double* M) {
+// The spin-yaw coupling I_B a_z / R of a cambered axle (exact Type B), else 0.
+static double camber_coupling(const agv_model* m, const Geometry* g, int i) { return m->exact_b[i] ? -m->b_cam[i] * g->sd[i] : 0.0; }
+
+// M += m_w Em^T Em + k_spin g g^T of one unit (Em: the wheel centre's partials); a cambered axle turns with the yaw,
+// I_B (omega + a_z r)^2 / 2: + cc (e_r g^T + g e_r^T) + I_B a_z^2 e_r e_r^T.
+static void add_unit_mass(const agv_model* m, const Geometry* g, int i, const Partials* e, double* M) {
   const int k = m->k;
   const double mw = m->m_w[i], ks = m->k_spin[i];
   for (int a = 0; a < e->ne; a++)
-    for (int b = 0; b < e->ne; b++) M[e->idx[a] * k + e->idx[b]] += mw * (e->ex[a] * e->ex[b] + e->ey[a] * e->ey[b]) + ks * e->g[a] * e->g[b];
+    for (int b = 0; b < e->ne; b++) M[e->idx[a] * k + e->idx[b]] += mw * (e->mx[a] * e->mx[b] + e->my[a] * e->my[b]) + ks * e->g[a] * e->g[b];
+  if (m->exact_b[i]) {
+    const double cc = camber_coupling(m, g, i);
+    for (int a = 0; a < e->ne; a++) {
+      M[3 * k + e->idx[a]] += cc * e->g[a];
+      M[e->idx[a] * k + 3] += cc * e->g[a];
+    }
+    M[3 * k + 3] += m->b_cam2[i] * g->sd[i] * g->sd[i];
+  }
+}
+
+// M += the rolled sprung body's terms beyond the constant ones at phi = 0 (vehicle/mass.py add_roll_mass).
+static void add_roll_mass(const agv_model* m, double phi, double* M) {
+  const int k = m->k;
+  const double sp = sin(phi), cp = cos(phi), ms_hs = m->ms * m->hs;
+  M[0 * k + 3] += ms_hs * sp;
+  M[3 * k + 0] += ms_hs * sp;
+  M[3 * k + 3] += m->K_roll * sp * sp;
+  M[1 * k + 2] += ms_hs * (1.0 - cp);
+  M[2 * k + 1] += ms_hs * (1.0 - cp);
+  M[2 * k + 3] += m->Ixz * (1.0 - cp);
+  M[3 * k + 2] += m->Ixz * (1.0 - cp);
 }
 
 // ------------------------------------------------------------ linear solve
@@ -249,14 +288,17 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     const double spin = 2.0 * r * pd + pd * pd;
     const double a0x = -r * v - r * r * g->px[i] - spin * g->ox[i];
     const double a0y = r * u - r * r * g->py[i] - spin * g->oy[i];
+    const double m0x = -r * v - r * r * g->mpx[i] - spin * g->mx[i];  // the wheel centre's
+    const double m0y = r * u - r * r * g->mpy[i] - spin * g->my[i];
     a_l0[i] = c * a0x + s * a0y + (r + pd) * v_lat;
     F_h[i] = F_drive + F_roll;
     const double Fx = c * F_h[i] - s * F_n, Fy = s * F_h[i] + c * F_n;
     const double mw = m->m_w[i], ks = m->k_spin[i];
     // Generalised forces of the contact force, the wheel's own inertia, the spin's.
     partials(g, i, &e);
-    for (int l = 0; l < e.ne; l++) f[e.idx[l]] += e.ex[l] * Fx + e.ey[l] * Fy - mw * (e.ex[l] * a0x + e.ey[l] * a0y) - ks * e.g[l] * a_l0[i];
-    add_unit_mass(m, i, &e, M);
+    for (int l = 0; l < e.ne; l++) f[e.idx[l]] += e.ex[l] * Fx + e.ey[l] * Fy - mw * (e.mx[l] * m0x + e.my[l] * m0y) - ks * e.g[l] * a_l0[i];
+    add_unit_mass(m, g, i, &e, M);
+    if (m->exact_b[i]) f[3] -= camber_coupling(m, g, i) * a_l0[i];
     if (out) {
       out[0 * n + i] = alpha;
       out[1 * n + i] = F_n;
@@ -271,10 +313,18 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     }
   }
   // The rigid part (velocity terms), roll.
-  f[0] += m->m_R * r * v + r * r * m->Sx - m->ms * m->hs * r * p;
+  f[0] += m->m_R * r * v + r * r * m->Sx;
   f[1] += -m->m_R * r * u + r * r * m->Sy;
-  f[2] += m->ms * m->gravity * m->hs * phi - m->Cphi * phi - m->Lp * p + m->ms * m->hs * r * u;
+  f[2] += -m->Cphi * phi - m->Lp * p;
   f[3] += -r * (m->Sx * u + m->Sy * v);
+  if (m->ms > 0) {  // the sprung body rolled by phi, exactly (docs/model.md; eq. 3.14 is its phi -> 0 limit)
+    const double sp = sin(phi), cp = cos(phi), ms_hs = m->ms * m->hs, K = m->K_roll;
+    f[0] += -2.0 * ms_hs * cp * r * p;
+    f[1] += -ms_hs * sp * (p * p + r * r);
+    f[2] += ms_hs * m->gravity * sp + ms_hs * cp * r * u + K * r * r * sp * cp;
+    f[3] += ms_hs * sp * r * v - 2.0 * K * sp * cp * r * p - m->Ixz * sp * p * p;
+    add_roll_mass(m, phi, M);
+  }
   if (!solve_free(m, M, f, a)) return AGV_SINGULAR;
   if (out) {
     // Longitudinal ground force: drive and rolling resistance less what spins the wheel up.
@@ -283,6 +333,7 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
       double al = a_l0[i];
       for (int l = 0; l < e.ne; l++) al += e.g[l] * a[e.idx[l]];
       out[2 * n + i] = F_h[i] - m->k_spin[i] * al;
+      if (m->exact_b[i]) out[2 * n + i] -= camber_coupling(m, g, i) * a[3];
     }
   }
   return AGV_OK;
@@ -359,8 +410,9 @@ int agv_steering_jump(const agv_model* m, double* q, const double* steer_before,
   memcpy(M, m->M0, sizeof(double) * k * k);
   for (int i = 0; i < n; i++) {
     partials(&g1, i, &e1);
-    add_unit_mass(m, i, &e1, M);
+    add_unit_mass(m, &g1, i, &e1, M);
   }
+  if (m->ms > 0) add_roll_mass(m, q[IPHI], M);
   for (int a = 0; a < k; a++) {
     rhs[a] = 0.0;
     for (int b = 0; b < k; b++) rhs[a] += M[a * k + b] * w[b];
@@ -372,6 +424,7 @@ int agv_steering_jump(const agv_model* m, double* q, const double* steer_before,
     double dw = 0.0;
     for (int l = 0; l < e1.ne; l++) dw += (e0.g[l] - e1.g[l]) * w[e1.idx[l]];
     for (int l = 0; l < e1.ne; l++) rhs[e1.idx[l]] += m->k_spin[i] * e1.g[l] * dw;
+    if (m->exact_b[i]) rhs[3] += camber_coupling(m, &g1, i) * dw;  // the spin's impulse reaches the yaw through a cambered axle
   }
   if (!solve_free(m, M, rhs, w1)) return AGV_SINGULAR;
   // Columns that are not free keep their value.

@@ -24,6 +24,7 @@ typedef struct {
   int n, nsw, k, nfree, dynamic, law;
   double v_eps, omega_eps;
   double m_R, Sx, Sy, ms, hs, Cphi, Lp;  // rigid part, roll
+  double K_roll, Ixz;                    // the rolled sprung body: m_s h_s^2 + I_yy - I_zz, the roll-yaw product
   double load_mh, load_sprung;           // load transfer: m h_g, m_s g h_s
   double gravity;                        // g [m/s^2], the spec's (agv_mj.formats.vehicle.GRAVITY_MPS2)
   const int* free_idx;                   // nfree columns of a that are free
@@ -38,7 +39,8 @@ typedef struct {
   const double* P;   // load transfer matrix, n x 2 row-major
   const double* M0;  // constant part of the mass matrix, k x k row-major
   const int* exact_b;                    // Type B read exactly: the offset b_arm swings about the column's foot b_foot ahead of A
-  const double *b_foot, *b_arm;
+  const double *b_foot, *b_arm, *b_rim;  // b_rim = R sin(lambda): the cambered rim's contact point inwards of B
+  const double *b_cam, *b_cam2;          // I_B sin(lambda) / R and I_B sin^2(lambda): the cambered axle's spin-yaw coupling
 } agv_model;
 
 // An input signal (agv_mj/formats/signals.py): p holds the shape's numbers.

@@ -10,10 +10,14 @@
 //
 // The law (wheel_law.h; the Python reference is agv_mj/mujoco/law.py):
 //   lateral      -C_alpha * slip angle, or Coulomb -k_cn F_z sat(v_lat)
-//   rolling      moment R * (-f_r F_z sat(v_long)) about the spin axle
+//   rolling      couple R * (-f_r F_z sat(v_long)) about the ground's lateral axis
 //   longitudinal -c_slip * (slip velocity of the contact material point),
 //                c_slip = (I_spin + armature) / (R^2 tau_slip)
-// applied at the contact point below the wheel centre into qfrc_passive.
+//   spin damping the spin joint's damping D moved to the rolling spin:
+//                -D (slip velocity) / R on the spin dof, so MuJoCo's -D omega
+//                becomes -D v_long / R (the slip no longer brakes the motor)
+// applied at the contact point, the rim's lowest point (below the wheel centre
+// for an upright wheel, R a_z across for a cambered one), into qfrc_passive.
 //
 // Normal load: "prescribed" (attribute fz) or "contact": the wheel's normal
 // contact force, read in the advance callback (after the step's solver) and
@@ -55,6 +59,7 @@ typedef struct {
   int body, geom;                // the wheel body and its collision sphere
   int chain_begin, chain_len;    // its dofs (it, its ancestors) in Config.chain
   mjtNum radius, c_slip;         // from the model
+  mjtNum spin_damping;           // the spin joint's damping (motor viscous, back-EMF), from the model
   mjtNum cornering, k_cn, k1, k2, fz;  // from the attributes
 } Wheel;
 
@@ -279,6 +284,7 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
     Wheel* w = c->wheel + i;
     w->radius = m->geom_size[3 * w->geom];
     w->c_slip = spin_inertia(m, w->body) / (w->radius * w->radius) / tau;
+    w->spin_damping = m->dof_damping[m->jnt_dofadr[m->body_jntadr[w->body]]];
     w->chain_begin = used;
     w->chain_len = dof_chain(m, w->body, c->chain + used);
     used += w->chain_len;
@@ -387,18 +393,23 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     const mjtNum* pc = d->subtree_com + 3 * m->body_rootid[b];
     const mjtNum* w = d->cvel + 6 * b;
     const mjtNum* vlin = w + 3;
+    const mjtNum* wf = d->cvel + 6 * m->body_parentid[b];  // the fork's (or chassis's): no spin
     const mjtNum R = wh->radius;
     const mjtNum rB[3] = {xpos[0] - pc[0], xpos[1] - pc[1], xpos[2] - pc[2]};
+    // Contact point: the rim's lowest point, B + R e, e = (a_z a - z) / cos(gamma); horizontally R a_z n.
+    const mjtNum cg = sqrt(1 - axis[2] * axis[2]);
+    const mjtNum off[3] = {R * axis[2] * n[0], R * axis[2] * n[1], -R * cg};
     mjtNum wxr[3];
     cross3(wxr, w, rB);
     const mjtNum vB[3] = {vlin[0] + wxr[0], vlin[1] + wxr[1], vlin[2] + wxr[2]};
-    const mjtNum rC[3] = {0, 0, -R};
-    cross3(wxr, w, rC);
+    cross3(wxr, wf, off);  // the fork's point at the contact moves with the fork's rotation
+    const mjtNum vP[3] = {vB[0] + wxr[0], vB[1] + wxr[1], vB[2] + wxr[2]};
+    cross3(wxr, w, off);
     const mjtNum vC[3] = {vB[0] + wxr[0], vB[1] + wxr[1], vB[2] + wxr[2]};
-    const mjtNum v_long = h[0] * vB[0] + h[1] * vB[1];
-    const mjtNum v_lat = n[0] * vB[0] + n[1] * vB[1];
+    const mjtNum v_long = h[0] * vP[0] + h[1] * vP[1];
+    const mjtNum v_lat = n[0] * vP[0] + n[1] * vP[1];
     const mjtNum v_slip = h[0] * vC[0] + h[1] * vC[1];
-    const mjtNum speed = sqrt(vB[0] * vB[0] + vB[1] * vB[1]);
+    const mjtNum speed = sqrt(vP[0] * vP[0] + vP[1] * vP[1]);
     // The shared side-force law; a wheel without cornering stiffness (a Coulomb caster) skips
     // its slip angle, whose term is then 0 (the same force, up to the sign of a zero).
     const mjtNum alpha = wh->cornering != 0 ? agv_slip_angle(v_long, v_lat, eps, c->law) : 0.0;
@@ -408,10 +419,10 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     mjtNum force[3], torque[3];
     for (int k = 0; k < 3; k++) {
       force[k] = F_slip * h[k] + F_lat * n[k];
-      torque[k] = F_roll * R * axis[k];
+      torque[k] = F_roll * R / cg * n[k];  // the rolling couple about the ground's lateral axis: R F_roll on the axle
     }
     // Generalised force of the wrench at the contact point: J^T (f, tau) through the dof motions cdof.
-    const mjtNum rP[3] = {rB[0], rB[1], rB[2] - R};
+    const mjtNum rP[3] = {rB[0] + off[0], rB[1] + off[1], rB[2] + off[2]};
     mjtNum tc[3];
     cross3(tc, rP, force);
     for (int k = 0; k < 3; k++) tc[k] += torque[k];
@@ -421,6 +432,9 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
       const mjtNum* cd = d->cdof + 6 * j;
       d->qfrc_passive[j] += (cd[0] * tc[0] + cd[1] * tc[1] + cd[2] * tc[2]) + (cd[3] * force[0] + cd[4] * force[1] + cd[5] * force[2]);
     }
+    // The spin joint's damping (MuJoCo's, implicit) acts at the wheel's spin; move it to the rolling spin
+    // v_long / R, so that the slip speed the tie needs does not brake the motor: -D omega + D (omega - v_long / R).
+    d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
   }
 }
 

@@ -61,6 +61,8 @@ class VehicleArrays:
         self.exact_b = np.zeros(n, dtype=bool)
         self.b_foot = np.zeros(n)
         self.b_arm = np.zeros(n)
+        self.b_rim = np.zeros(n)  # R sin(lambda): the cambered rim's contact point lies R sin(lambda) sin(delta) inwards of B
+        self.b_sin = np.zeros(n)  # sin(lambda): the axle's vertical part is a_z = -sin(lambda) sin(delta)
         for i, u in enumerate(us):
             if u.kind == "caster":
                 self.c1[i] = -1.0
@@ -73,7 +75,11 @@ class VehicleArrays:
                     self.exact_b[i] = True
                     self.b_foot[i] = u.steering.column_length_m * np.sin(u.steering.inclination_rad)
                     self.b_arm[i] = u.steering.offset_m
+                    self.b_rim[i] = u.radius_m * np.sin(u.steering.inclination_rad)
+                    self.b_sin[i] = np.sin(u.steering.inclination_rad)
         self._laws(us)
+        self.b_cam = self.I_B * self.b_sin / self.R  # the cambered axle's spin-yaw coupling is -b_cam sin(delta) (I_B a_z / R)
+        self.b_cam2 = self.I_B * self.b_sin * self.b_sin
         self._angles(us, options)
         self._masses(spec, options)
         self.F_static = loads.static_loads(spec)
@@ -150,6 +156,11 @@ class VehicleArrays:
         self.Ixz = b.roll_yaw_product_kgm2 if roll else 0.0
         self.Cphi = b.roll_stiffness_Nm_per_rad if roll else 0.0
         self.Lp = b.roll_damping_Nms_per_rad if roll else 0.0
+        # The rolled sprung body, exactly (docs/model.md): K = m_s h_s^2 + I_yy - I_zz about the roll axis.
+        self.K_roll = 0.0
+        if roll and self.ms > 0:
+            _, iyy, izz = lay.sprung_inertia_kgm2(b.roll_inertia_kgm2, self.hs)
+            self.K_roll = self.ms * self.hs**2 + iyy - izz
         # Columns of the generalised accelerations (u', v', p', r', psi''...) that are free at this DOF.
         self.free = [0, 1, 2, 3] if roll else ([0, 1, 3] if spec.dof == 3 else [0, 3])
         self.free += [4 + j for j in range(self.nsw)]
@@ -189,14 +200,29 @@ class VehicleArrays:
         """The ground heading a commanded column angle gives (Type B: ``atan(cos(lambda) tan(delta))``)."""
         return np.arctan(self.cos_lam * np.tan(steer))
 
-    def contact_points(self, c: np.ndarray, s: np.ndarray):
-        """Offset ``(ox, oy)`` of the wheel centre (and contact point) from joint A and the point ``(px, py)``, for headings ``(c, s)``."""
+    def axle_z(self, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The vertical part ``a_z = -sin(lambda) sin(delta)`` of each wheel's axle for headings ``(c, s)``: 0 but on an
+        exactly read Type B column, whose wheel cambers (``sin(delta) = s / sqrt(cos^2(lambda) c^2 + s^2)``)."""
+        cl = self.cos_lam
+        return np.where(self.exact_b, -self.b_sin * (s / np.sqrt(cl * cl * c * c + s * s)), 0.0)
+
+    def contact_points(self, c: np.ndarray, s: np.ndarray, *, rim: bool = True):
+        """Offset ``(ox, oy)`` of the contact point from joint A and the point ``(px, py)``, for headings ``(c, s)``.
+
+        The wheel centre's ground point is the same except on an exactly read
+        Type B column, whose cambered wheel touches at its rim's lowest point
+        (``rim=False``: the wheel centre, where its mass is)."""
         ox = self.d * (self.c1 * c - self.c2 * s)
         oy = self.d * (self.c1 * s + self.c2 * c)
         if self.exact_b.any():  # the real inclined axis: column angle delta from the heading, tan(psi) = cos(lambda) tan(delta)
             e = self.exact_b
             cl = self.cos_lam
             den = np.sqrt(cl * cl * c * c + s * s)
-            ox = np.where(e, self.b_foot + self.b_arm * cl * (cl * c / den), ox)
-            oy = np.where(e, self.b_arm * (s / den), oy)
+            bx = self.b_foot + self.b_arm * cl * (cl * c / den)
+            by = self.b_arm * (s / den)
+            if rim:  # the rim's lowest point: -R sin(lambda) sin(delta) along the lateral (-s, c), sin(delta) = s / den
+                bx = bx + self.b_rim * s * (s / den)
+                by = by - self.b_rim * c * (s / den)
+            ox = np.where(e, bx, ox)
+            oy = np.where(e, by, oy)
         return ox, oy, self.ax + ox, self.ay + oy

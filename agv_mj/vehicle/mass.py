@@ -36,16 +36,45 @@ def partials(arr, px, py, ox, oy) -> np.ndarray:
     return E
 
 
-def mass_matrix(arr, c, s, E) -> np.ndarray:
+def mass_matrix(arr, c, s, E, Em=None) -> np.ndarray:
     """``M`` of ``M a = f`` for headings ``(c, s)`` (``(B, n)``), ``(B, k, k)``.
 
     The constant part (the rigid body with its mass centre offset, the roll
     coupling, every unit's inertia about its steering axis) plus the wheels'
-    masses at their centres, ``sum m E^T E``, and the spin added masses along
-    the headings, ``sum k g g^T`` with ``g = h . E``.
+    masses at their centres, ``sum m Em^T Em``, and the spin added masses along
+    the headings at the contact points, ``sum k g g^T`` with ``g = h . E``
+    (``Em``, the wheel centres' partials, is ``E`` unless a Type B column is read exactly).
     """
+    Em = E if Em is None else Em
     g = c[..., None] * E[:, :, 0, :] + s[..., None] * E[:, :, 1, :]
-    return arr.M0 + np.einsum("n,bnik,bnil->bkl", arr.m_w, E, E) + np.einsum("n,bnk,bnl->bkl", arr.k_spin, g, g)
+    M = arr.M0 + np.einsum("n,bnik,bnil->bkl", arr.m_w, Em, Em) + np.einsum("n,bnk,bnl->bkl", arr.k_spin, g, g)
+    if arr.exact_b.any():  # a cambered wheel's axle turns with the yaw: I_B (omega + a_z r)^2 / 2 (the rotor's J N^2 does not)
+        az = arr.axle_z(c, s)
+        cc = arr.I_B * az / arr.R
+        Mr = np.einsum("bn,bnk->bk", cc, g)
+        M = M.copy()
+        M[:, 3, :] += Mr
+        M[:, :, 3] += Mr
+        M[:, 3, 3] += np.einsum("n,bn->b", arr.I_B, az * az)
+    return M
+
+
+def add_roll_mass(arr, phi, M) -> np.ndarray:
+    """``M`` (``(B, k, k)``) with the rolled sprung body's terms beyond the constant ones at ``phi = 0`` (docs/model.md):
+    its centre ``h_s sin(phi)`` aside couples u and r and adds ``K sin^2(phi)`` of yaw inertia, and the v-p and p-r
+    couplings scale with ``cos(phi)``. ``M`` is returned unchanged without a sprung mass."""
+    if not arr.ms > 0:
+        return M
+    sp, cp = np.sin(phi), np.cos(phi)
+    M = M.copy()
+    M[:, 0, 3] += arr.ms * arr.hs * sp
+    M[:, 3, 0] += arr.ms * arr.hs * sp
+    M[:, 3, 3] += arr.K_roll * sp * sp
+    M[:, 1, 2] += arr.ms * arr.hs * (1.0 - cp)
+    M[:, 2, 1] += arr.ms * arr.hs * (1.0 - cp)
+    M[:, 2, 3] += arr.Ixz * (1.0 - cp)
+    M[:, 3, 2] += arr.Ixz * (1.0 - cp)
+    return M
 
 
 # ------------------------------------------------------------------ layout
@@ -85,6 +114,14 @@ class MassLayout:
     chassis_inertia_kgm2: tuple[float, float, float]
     sprung_mass_kg: float
     sprung_yaw_inertia_kgm2: float
+
+    def sprung_inertia_kgm2(self, roll_inertia_kgm2: float, h_s: float) -> tuple[float, float, float]:
+        """The sprung body's principal inertias about its own centre ``(I_xx, I_yy, I_zz)``: roll from the roll inertia about
+        the axis, yaw from the layout; pitch is not in a vehicle file and is taken as ``I_xx + I_zz`` (the largest a body
+        allows). Both engines use it: MuJoCo's sprung body, and the roll equation's ``(m_s h_s^2 + I_yy - I_zz) r^2`` term."""
+        ixx = roll_inertia_kgm2 - self.sprung_mass_kg * h_s**2
+        izz = self.sprung_yaw_inertia_kgm2
+        return ixx, ixx + izz, izz
 
     def unit_yaw_inertia(self, i: int) -> float:
         """A unit's inertia about its steering axis, the parts that turn with it (fork and wheel about their own centres)."""
