@@ -12,7 +12,9 @@ import pytest
 from mujoco import rollout
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
+from agv_mj.compare.case import load_case
 from agv_mj.formats.options import ModelOptions, MujocoOptions
+from agv_mj.formats.signals import Signal
 from agv_mj.mujoco import plugin
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.mujoco.build import add_wheel_law_plugin, build_spec
@@ -27,7 +29,18 @@ CASES = [
     ("concic2", MujocoOptions(), ModelOptions()),  # casters swinging, Coulomb side friction
     ("concic3", MujocoOptions(base="free", load="contact"), ModelOptions()),  # contact loads cached after the solver, ideal steering
     ("four_ds", MujocoOptions(), ModelOptions(steering="servo", regularisation="smooth")),  # Type A offsets, steering servos
+    # Type B columns steered from 0.1 s: cambered wheels (rim contact, the couple about n), contact loads
+    ("four_ds_type_b", MujocoOptions(base="free", load="contact"), ModelOptions(type_b="exact")),
 ]
+
+
+def _spec(name):
+    """A shipped model, or the Type B case's vehicle with its front pair steered 0.3 rad from 0.1 s."""
+    if name != "four_ds_type_b":
+        return load_spec(MODELS / f"{name}.toml")
+    spec = load_case(MODELS.parent / "compare" / "four_ds_type_b.toml").spec
+    steer = {u: Signal.step(0.3, time_s=0.1) for u in ("front_left", "front_right")}
+    return replace(spec, inputs=replace(spec.inputs, current_A={u.name: Signal.constant(2.0) for u in spec.units}, steer_rad=steer))
 
 
 def _inputs(sim, spec, steps):
@@ -37,7 +50,7 @@ def _inputs(sim, spec, steps):
 
 @pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
 def test_plugin_equals_python_reference_at_every_step(name, opts, model):
-    spec = load_spec(MODELS / f"{name}.toml")
+    spec = _spec(name)
     sp = Simulator(prepare(spec, model), options=replace(opts, force_law="plugin"))
     sy = Simulator(prepare(spec, model), options=replace(opts, force_law="python"))
     dp, dy = sp.initial_data(), sy.initial_data()
@@ -59,7 +72,7 @@ def test_plugin_equals_python_reference_at_every_step(name, opts, model):
 @pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
 def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     """The whole run in mujoco.rollout chunks gives the trace of the per-step loop bit for bit, and so does the Python law."""
-    spec = load_spec(MODELS / f"{name}.toml")
+    spec = _spec(name)
     sim = Simulator(prepare(spec, model), options=opts)
     fast = sim.run(spec.inputs, 1.5)
     ref = sim.run(spec.inputs, 1.5, reference=True)
