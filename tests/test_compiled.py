@@ -132,6 +132,11 @@ def test_signals_evaluate_like_the_reference(sig):
     times = np.r_[np.linspace(-0.1, 1.2, 131), 0.3, 0.2, 0.7, 0.25, np.nextafter(0.3, 0), 0.1, 0.9]
     for t in times:
         assert compiled.signal_value(sig, t) == pytest.approx(float(sig(t)), rel=1e-15, abs=1e-15)
+        assert compiled.signal_value(sig, t, rate=True) == pytest.approx(float(sig.rate(t)), rel=1e-15, abs=1e-15)
+        h = 1e-7
+        kinks = {"ramp": (0.2, 0.7), "table": (0.0, 0.1, 0.5, 0.9), "sine": (0.25,)}.get(sig.type, ())
+        if sig.type != "step" and not any(t < k <= t + h for k in kinks):  # the right derivative (a step's jump is no rate)
+            assert float(sig.rate(t)) == pytest.approx(float(sig(t + h) - sig(t)) / h, rel=1e-5, abs=1e-5)
 
 
 def exciting_schedule(spec) -> Schedule:

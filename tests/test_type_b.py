@@ -187,3 +187,43 @@ def test_the_shipped_case_tells_the_readings_apart():
     assert not planar.ok
     failing = {b.name for b in planar.budgets if not b.ok}
     assert {"r_radps", "front_left.slip_rad"} <= failing
+
+
+@pytest.mark.parametrize("type_b", ["planar", "exact"])
+def test_the_contact_points_rates_are_their_derivatives(type_b):
+    """``steering_rates`` against central differences of ``contact_points`` along the column angle (ideal steering)."""
+    from agv_mj.formats.options import ModelOptions
+
+    v = _vehicle_b(ModelOptions(type_b=type_b))
+    arr, i = v.arrays, v.names.index("f")
+    rate, h = 0.7, 1e-6
+    for delta in (0.05, 0.4, -0.9, 1.3):
+
+        def at(d):
+            psi = arr.effective_steer(np.full((1, arr.n), d))
+            c, s = np.cos(psi), np.sin(psi)
+            ox, oy, _, _ = arr.contact_points(c, s)
+            return psi[0, i], ox[0, i], oy[0, i], c, s
+
+        p1, x1, y1, _, _ = at(delta + h)
+        p0, x0, y0, _, _ = at(delta - h)
+        _, _, _, c, s = at(delta)
+        psid, oxd, oyd = arr.steering_rates(c, s, np.full((1, arr.n), rate))
+        expect = rate * np.array([p1 - p0, x1 - x0, y1 - y0]) / (2 * h)
+        np.testing.assert_allclose([psid[0, i], oxd[0, i], oyd[0, i]], expect, rtol=1e-7, atol=1e-12)
+
+
+def test_a_ramped_column_numpy_and_compiled_agree():
+    """The twin engines with the exact reading under a steering ramp and a sine (the spin follows the turning heading)."""
+    from agv_mj.analytic.run import simulate
+    from agv_mj.formats.options import AnalyticOptions, ModelOptions
+    from agv_mj.formats.signals import Schedule, Signal
+
+    v = _vehicle_b(ModelOptions(type_b="exact"))
+    for steer in (Signal.ramp(0.5, start_s=0.1, end_s=0.3), Signal.sine(0.4, 2.0, start_s=0.1)):
+        sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": steer})
+        a = simulate(v, sched, duration_s=0.4, options=AnalyticOptions(engine="numpy"))
+        b = simulate(v, sched, duration_s=0.4)
+        for col in a.names:
+            scale = max(float(np.max(np.abs(a[col]))), 1e-300)
+            assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col

@@ -116,6 +116,8 @@ def lib():
         L.agv_inputs.argtypes = [M, Sch, C.c_double, _D, _D, _D]
         L.agv_signal_value.argtypes = [C.POINTER(_Signal), C.c_double]
         L.agv_signal_value.restype = C.c_double
+        L.agv_signal_rate.argtypes = [C.POINTER(_Signal), C.c_double]
+        L.agv_signal_rate.restype = C.c_double
         for f in (L.agv_rhs, L.agv_outputs, L.agv_steering_jump, L.agv_integrate, L.agv_trace):
             f.restype = C.c_int
         _lib = L
@@ -366,10 +368,11 @@ def steering_jump(cm: CompiledModel, q, steer_before, steer_after) -> np.ndarray
     return q
 
 
-def signal_value(sig, t: float) -> float:
+def signal_value(sig, t: float, *, rate: bool = False) -> float:
+    """One signal (or its right derivative) at ``t``, as the compiled engine evaluates it."""
     keep: list = []
     s = _signal(sig, keep)
-    return lib().agv_signal_value(C.byref(s), float(t))
+    return (lib().agv_signal_rate if rate else lib().agv_signal_value)(C.byref(s), float(t))
 
 
 class HeldSchedule(CompiledSchedule):

@@ -22,21 +22,21 @@ class InputArrays:
         self.has_voltage = any(s.voltage_V for s in schedules)
         self._last_t, self._last = None, None
 
-    def _eval(self, group: str, t: float, fill: float = 0.0) -> np.ndarray:
+    def _eval(self, group: str, t: float, fill: float = 0.0, rate: bool = False) -> np.ndarray:
         out = np.full((len(self.schedules), self.model.n), fill)
         for b, sch in enumerate(self.schedules):
             for name, sig in getattr(sch, group).items():
-                out[b, self.model.names.index(name)] = float(sig(t))
+                out[b, self.model.names.index(name)] = float(sig.rate(t) if rate else sig(t))
         return out
 
     def at(self, t: float):
-        """``(steer, current, voltage or None)`` at time ``t`` (the last time is cached: RK4 asks twice).
+        """``(steer, current, voltage or None, steer rate)`` at time ``t`` (the last time is cached: RK4 asks twice).
 
         ``voltage`` is NaN for the units whose motor is driven by its current.
         """
         if self._last_t != t:
             volt = self._eval("voltage_V", t, np.nan) if self.has_voltage else None
-            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt)
+            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt, self._eval("steer_rad", t, rate=True))
             self._last_t = t
         return self._last
 

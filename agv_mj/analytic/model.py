@@ -29,7 +29,8 @@ Readings of the printed thesis (``docs/model.md``): direction angles from the
 general eq. 4.5-4.10 (not 5.1.6); caster side force along the caster's
 lateral axis against the slip of its contact point (not sign(zeta)); yaw
 moment ``sum (x F_y - y F_x)`` at each force's point of application; ideal
-steering is quasi-static (no steering-rate terms, as eq. 4.8); a Type B unit
+steering is quasi-static (no steering-rate terms in the contact velocities, as eq. 4.8; the spin follows a
+turning heading, docs/model.md); a Type B unit
 steers by its effective angle ``atan(cos(lambda) tan(delta))``.
 """
 
@@ -127,8 +128,10 @@ class Model:
 
     # -------------------------------------------------------------- dynamics
 
-    def accelerations(self, q, steer, current, voltage=None, F_z=None):
-        """Solve ``M a = f``; returns ``(a, wheels, forces, F_z)``, ``a`` of shape ``(B, 4 + nsw)``."""
+    def accelerations(self, q, steer, current, voltage=None, F_z=None, steer_rate=None):
+        """Solve ``M a = f``; returns ``(a, wheels, forces, F_z)``, ``a`` of shape ``(B, 4 + nsw)``.
+
+        ``steer_rate``: the commanded steering angles' rates (ramps, tables, sines; None: 0)."""
         ar = self.arr
         B = q.shape[0]
         w = self.wheels(q, steer)
@@ -144,7 +147,13 @@ class Model:
         a0x = -r * v - r**2 * px - spin * ox
         a0y = r * u - r**2 * py - spin * oy
         a_l0 = c * a0x + s * a0y + (r + psidot) * w["v_lat"]
-        # The wheels' masses at their centres: the contact points but on an exactly read Type B column.
+        if steer_rate is not None and np.any(steer_rate[:, ar.is_ideal] != 0):
+            # An ideally steered wheel turned at a rate keeps rolling: its spin follows v_long of the turning heading
+            # (the limit of the steering jump's impulse, the ground re-matching the spin; MuJoCo's slip law does it).
+            psid, oxd, oyd = ar.steering_rates(c, s, steer_rate)
+            a_l0 = (
+                a_l0 + psid * w["v_lat"] + r * (s * oxd - c * oyd)
+            )  # The wheels' masses at their centres: the contact points but on an exactly read Type B column.
         Em, m0x, m0y = E, a0x, a0y
         if ar.exact_b.any():
             mox, moy, mpx, mpy = ar.contact_points(c, s, rim=False)
@@ -238,17 +247,17 @@ class Model:
         a_y = a[:, 1] + r * u
         return loads.transferred_loads(self.spec, self.arr.F_static, self.P_transfer, a_x, a_y, q[:, IPHI])
 
-    def evaluate(self, q, steer, current, voltage=None):
+    def evaluate(self, q, steer, current, voltage=None, steer_rate=None):
         """Accelerations with the spec's load model (one fixed-point pass for ``dynamic``)."""
-        a, w, fo, F_z = self.accelerations(q, steer, current, voltage)
+        a, w, fo, F_z = self.accelerations(q, steer, current, voltage, steer_rate=steer_rate)
         if self.dynamic:
             F_z = self.loads_for(q, a)
-            a, w, fo, F_z = self.accelerations(q, steer, current, voltage, F_z)
+            a, w, fo, F_z = self.accelerations(q, steer, current, voltage, F_z, steer_rate)
         return a, w, fo, F_z
 
-    def rhs(self, q, steer, current, voltage=None):
+    def rhs(self, q, steer, current, voltage=None, steer_rate=None):
         """State derivative ``dq/dt``, shape ``(B, nstate)``."""
-        a = self.evaluate(q, steer, current, voltage)[0]
+        a = self.evaluate(q, steer, current, voltage, steer_rate)[0]
         th, u, v = q[:, ITH], q[:, IU], q[:, IV]
         dq = np.empty_like(q)
         dq[:, IX] = u * np.cos(th) - v * np.sin(th)

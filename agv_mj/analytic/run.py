@@ -49,8 +49,8 @@ def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.nd
     """Evaluate the wheel quantities of the model at the sampled states ``Q`` (``(k, nstate)``)."""
     per = {c: np.zeros((len(t), model.n)) for c in UNIT_COLUMNS}
     for j, tj in enumerate(t):
-        steer, current, volt = inputs.at(float(tj))
-        _, w, fo, F_z = model.evaluate(Q[j : j + 1], steer, current, volt)
+        steer, current, volt, rate = inputs.at(float(tj))
+        _, w, fo, F_z = model.evaluate(Q[j : j + 1], steer, current, volt, rate)
         per["slip_rad"][j] = fo["alpha"][0]
         per["F_lat_N"][j] = fo["F_n"][0]
         per["F_long_N"][j] = fo["F_ground_long"][0]

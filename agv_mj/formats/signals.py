@@ -40,6 +40,10 @@ class Signal:
         """Times where the signal jumps (its left and right limits differ); continuous signals have none."""
         return ()
 
+    def rate(self, t):
+        """The right derivative at ``t`` (0 for constants and steps: a jump is an impulse, handled where it happens)."""
+        return np.zeros_like(np.asarray(t, dtype=float))
+
     @staticmethod
     def constant(value: float) -> "Constant":
         return Constant(value=float(value))
@@ -118,6 +122,10 @@ class Ramp(Signal):
         s = np.clip((np.asarray(t, dtype=float) - self.start_s) / (self.end_s - self.start_s), 0.0, 1.0)
         return self.from_ + s * (self.to - self.from_)
 
+    def rate(self, t):
+        t = np.asarray(t, dtype=float)
+        return np.where((t >= self.start_s) & (t < self.end_s), (self.to - self.from_) / (self.end_s - self.start_s), 0.0)
+
 
 @dataclass(frozen=True, kw_only=True)
 class Table(Signal):
@@ -138,6 +146,14 @@ class Table(Signal):
 
     def __call__(self, t):
         return np.interp(np.asarray(t, dtype=float), self.time_s, self.value)
+
+    def rate(self, t):
+        x, y = np.asarray(self.time_s, dtype=float), np.asarray(self.value, dtype=float)
+        t = np.asarray(t, dtype=float)
+        if len(x) < 2:
+            return np.zeros_like(t)
+        k = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)  # x[k] <= t < x[k + 1]
+        return np.where((t >= x[0]) & (t < x[-1]), (y[k + 1] - y[k]) / (x[k + 1] - x[k]), 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -160,6 +176,11 @@ class Sine(Signal):
         w = 2.0 * math.pi * self.frequency_hz
         val = self.offset + self.amplitude * np.sin(w * t + self.phase_rad)
         return np.where(t < self.start_s, self.offset, val)
+
+    def rate(self, t):
+        t = np.asarray(t, dtype=float)
+        w = 2.0 * math.pi * self.frequency_hz
+        return np.where(t < self.start_s, 0.0, self.amplitude * w * np.cos(w * t + self.phase_rad))
 
 
 AnySignal = register_tagged(Annotated[Constant | Step | Ramp | Table | Sine, Tagged("type", "The signal's shape.")])

@@ -62,6 +62,43 @@ double agv_signal_value(const agv_signal* g, double t) {
   }
 }
 
+// The right derivative of a signal at t (signals.py Signal.rate): a step's jump is an impulse, not a rate.
+double agv_signal_rate(const agv_signal* g, double t) {
+  const double* p = g->p;
+  switch (g->kind) {
+    case AGV_SIG_RAMP:
+      return t >= p[0] && t < p[1] ? (p[3] - p[2]) / (p[1] - p[0]) : 0.0;
+    case AGV_SIG_TABLE: {
+      const double *x = g->tt, *y = g->tv;
+      int n = g->ntab;
+      if (n < 2 || !(t >= x[0]) || t >= x[n - 1]) return 0.0;
+      int lo = 0, hi = n - 1;  // x[lo] <= t < x[hi]
+      while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (x[mid] <= t) lo = mid;
+        else hi = mid;
+      }
+      return (y[hi] - y[lo]) / (x[hi] - x[lo]);
+    }
+    case AGV_SIG_SINE: {
+      double w = 2.0 * M_PI * p[1];
+      return t < p[4] ? 0.0 : p[0] * w * cos(w * t + p[2]);
+    }
+    default:
+      return 0.0;
+  }
+}
+
+// The steering angles' rates at t; returns whether any is non-zero.
+static int steer_rates(const agv_model* m, const agv_schedule* s, double t, double* rate) {
+  int any = 0;
+  for (int i = 0; i < m->n; i++) {
+    rate[i] = m->is_ideal[i] ? agv_signal_rate(s->steer + i, t) : 0.0;
+    any |= rate[i] != 0.0;
+  }
+  return any;
+}
+
 void agv_inputs(const agv_model* m, const agv_schedule* s, double t, double* steer, double* current, double* voltage) {
   for (int i = 0; i < m->n; i++) {
     steer[i] = agv_signal_value(s->steer + i, t);
@@ -189,6 +226,21 @@ static void add_roll_mass(const agv_model* m, double phi, double* M) {
   M[3 * k + 2] += m->Ixz * (1.0 - cp);
 }
 
+// An ideally steered unit turned at rate (its column angle's): the heading's rate and the contact point's
+// (vehicle/arrays.py steering_rates, the same arithmetic).
+static void steering_rate(const agv_model* m, const Geometry* g, int i, double rate, double* psid, double* oxd, double* oyd) {
+  const double c = g->c[i], s = g->s[i], cl = m->cos_lam[i];
+  const double den = sqrt(cl * cl * c * c + s * s), sd = s / den, cd = cl * c / den;
+  *psid = rate * cl / (cd * cd + cl * cl * sd * sd);
+  if (m->exact_b[i]) {  // the offset swings about the inclined axis, the rim point with the camber
+    *oxd = rate * (-m->b_arm[i] * cl * sd + m->b_rim[i] * cd * s) + *psid * m->b_rim[i] * sd * c;
+    *oyd = rate * (m->b_arm[i] * cd - m->b_rim[i] * cd * c) + *psid * m->b_rim[i] * sd * s;
+  } else {  // an offset that turns with the heading
+    *oxd = -g->oy[i] * *psid;
+    *oyd = g->ox[i] * *psid;
+  }
+}
+
 // ------------------------------------------------------------ linear solve
 
 // Solve A x = b (A nf x nf row-major, destroyed) by Gaussian elimination with
@@ -260,8 +312,8 @@ static int solve_free(const agv_model* m, const double* M, const double* f, doub
 // --------------------------------------------------------------- dynamics
 
 // Accelerations a (k) at the geometry g for loads Fz; with out != NULL also the per-unit outputs.
-static int accelerations(const agv_model* m, const Geometry* g, const double* q, const double* steer, const double* current_in, const double* voltage, const int* use_voltage,
-                         const double* Fz, double* a, double* out) {
+static int accelerations(const agv_model* m, const Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current_in,
+                         const double* voltage, const int* use_voltage, const double* Fz, double* a, double* out) {
   const int n = m->n, k = m->k, law = m->law;
   const double eps = m->v_eps;
   const double u = q[IU], v = q[IV], p = q[IP], r = q[IR], phi = q[IPHI];
@@ -291,6 +343,13 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     const double m0x = -r * v - r * r * g->mpx[i] - spin * g->mx[i];  // the wheel centre's
     const double m0y = r * u - r * r * g->mpy[i] - spin * g->my[i];
     a_l0[i] = c * a0x + s * a0y + (r + pd) * v_lat;
+    if (steer_rate && steer_rate[i] != 0.0) {
+      // An ideally steered wheel turned at a rate keeps rolling: its spin follows v_long of the turning heading
+      // (the limit of the steering jump's impulse; vehicle/arrays.py steering_rates).
+      double psid, oxd, oyd;
+      steering_rate(m, g, i, steer_rate[i], &psid, &oxd, &oyd);
+      a_l0[i] += psid * v_lat + r * (s * oxd - c * oyd);
+    }
     F_h[i] = F_drive + F_roll;
     const double Fx = c * F_h[i] - s * F_n, Fy = s * F_h[i] + c * F_n;
     const double mw = m->m_w[i], ks = m->k_spin[i];
@@ -350,13 +409,14 @@ static void transferred_loads(const agv_model* m, const double* q, const double*
 }
 
 // The model's load rule: static loads, or one fixed-point pass of load transfer.
-static int evaluate(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* a, double* out) {
+static int evaluate(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current, const double* voltage,
+                    const int* use_voltage, double* a, double* out) {
   geometry(m, q, steer, g);
-  int rc = accelerations(m, g, q, steer, current, voltage, use_voltage, m->F_static, a, m->dynamic ? NULL : out);
+  int rc = accelerations(m, g, q, steer, steer_rate, current, voltage, use_voltage, m->F_static, a, m->dynamic ? NULL : out);
   if (rc != AGV_OK || !m->dynamic) return rc;
   double Fz[AGV_MAX_UNITS];
   transferred_loads(m, q, a, Fz);
-  return accelerations(m, g, q, steer, current, voltage, use_voltage, Fz, a, out);
+  return accelerations(m, g, q, steer, steer_rate, current, voltage, use_voltage, Fz, a, out);
 }
 
 static int bad_model(const agv_model* m) { return m->n > AGV_MAX_UNITS || m->n < 0 || m->nsw < 0 || m->k != 4 + m->nsw || m->nfree > m->k; }
@@ -364,12 +424,13 @@ static int bad_model(const agv_model* m) { return m->n > AGV_MAX_UNITS || m->n <
 int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* acc, double* out) {
   if (bad_model(m)) return AGV_BAD_MODEL;
   Geometry g = {.valid = 0};
-  return evaluate(m, &g, q, steer, current, voltage, use_voltage, acc, out);
+  return evaluate(m, &g, q, steer, NULL, current, voltage, use_voltage, acc, out);
 }
 
-static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* dq) {
+static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current, const double* voltage,
+                 const int* use_voltage, double* dq) {
   double a[AGV_MAX_K];
-  int rc = evaluate(m, g, q, steer, current, voltage, use_voltage, a, NULL);
+  int rc = evaluate(m, g, q, steer, steer_rate, current, voltage, use_voltage, a, NULL);
   if (rc != AGV_OK) return rc;
   const int nsw = m->nsw;
   const double th = q[ITH], u = q[IU], v = q[IV];
@@ -388,7 +449,7 @@ static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double*
 int agv_rhs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* dq) {
   if (bad_model(m)) return AGV_BAD_MODEL;
   Geometry g = {.valid = 0};
-  return rhs_g(m, &g, q, steer, current, voltage, use_voltage, dq);
+  return rhs_g(m, &g, q, steer, NULL, current, voltage, use_voltage, dq);
 }
 
 // ------------------------------------------------------------ steering jump
@@ -442,9 +503,9 @@ int agv_steering_jump(const agv_model* m, double* q, const double* steer_before,
 typedef struct {
   const agv_model* m;
   const agv_schedule* s;
-  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS];
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], steer_rate[AGV_MAX_UNITS];
   double t_inputs;
-  int have_inputs;
+  int have_inputs, have_rates;
   Geometry geo;  // kept across stages and steps
 } Run;
 
@@ -452,10 +513,11 @@ typedef struct {
 static int f_at(Run* run, double t, const double* q, double* dq) {
   if (!run->have_inputs || run->t_inputs != t) {
     agv_inputs(run->m, run->s, t, run->steer, run->current, run->voltage);
+    run->have_rates = steer_rates(run->m, run->s, t, run->steer_rate);
     run->t_inputs = t;
     run->have_inputs = 1;
   }
-  return rhs_g(run->m, &run->geo, q, run->steer, run->current, run->voltage, run->s->use_voltage, dq);
+  return rhs_g(run->m, &run->geo, q, run->steer, run->have_rates ? run->steer_rate : NULL, run->current, run->voltage, run->s->use_voltage, dq);
 }
 
 static int rk4_step(Run* run, double* q, int ns, double t, double dt, double t_next) {
@@ -607,12 +669,13 @@ int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* 
 int agv_trace(const agv_model* m, const agv_schedule* s, const double* t, const double* Q, int ns, double* out) {
   if (bad_model(m)) return AGV_BAD_MODEL;
   const int nst = AGV_NBODY + 2 * m->nsw;
-  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], a[AGV_MAX_K];
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], rate[AGV_MAX_UNITS], a[AGV_MAX_K];
   Geometry g = {.valid = 0};
   int rc;
   for (int j = 0; j < ns; j++) {
     agv_inputs(m, s, t[j], steer, current, voltage);
-    if ((rc = evaluate(m, &g, Q + (size_t)j * nst, steer, current, voltage, s->use_voltage, a, out + (size_t)j * AGV_NOUT * m->n))) return rc;
+    const int any = steer_rates(m, s, t[j], rate);
+    if ((rc = evaluate(m, &g, Q + (size_t)j * nst, steer, any ? rate : NULL, current, voltage, s->use_voltage, a, out + (size_t)j * AGV_NOUT * m->n))) return rc;
   }
   return AGV_OK;
 }

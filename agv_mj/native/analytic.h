@@ -91,5 +91,6 @@ void agv_inputs(const agv_model* m, const agv_schedule* s, double t, double* ste
 
 // One signal at time t.
 double agv_signal_value(const agv_signal* g, double t);
+double agv_signal_rate(const agv_signal* g, double t);  // its right derivative (0 for constants and steps)
 
 #endif  // AGV_MJ_ANALYTIC_H_

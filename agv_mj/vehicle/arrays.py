@@ -206,6 +206,23 @@ class VehicleArrays:
         cl = self.cos_lam
         return np.where(self.exact_b, -self.b_sin * (s / np.sqrt(cl * cl * c * c + s * s)), 0.0)
 
+    def steering_rates(self, c: np.ndarray, s: np.ndarray, steer_rate: np.ndarray):
+        """For ideally steered units turned at ``steer_rate`` (the commanded column angle's rate): the heading's rate and the
+        contact point's ``(psi', o_x', o_y')``, ``(B, n)`` each (0 for the other units)."""
+        cl = self.cos_lam
+        den = np.sqrt(cl * cl * c * c + s * s)
+        sd, cd = s / den, cl * c / den  # sin, cos of the column angle (Type B: tan(psi) = cos(lambda) tan(delta))
+        rate = np.where(self.is_ideal, steer_rate, 0.0)
+        psid = rate * cl / (cd * cd + cl * cl * sd * sd)
+        ox, oy, _, _ = self.contact_points(c, s)
+        oxd, oyd = -oy * psid, ox * psid  # an offset that turns with the heading
+        if self.exact_b.any():  # the offset swings about the inclined axis, the rim point with the camber
+            e = self.exact_b
+            bxd = rate * (-self.b_arm * cl * sd + self.b_rim * cd * s) + psid * self.b_rim * sd * c
+            byd = rate * (self.b_arm * cd - self.b_rim * cd * c) + psid * self.b_rim * sd * s
+            oxd, oyd = np.where(e, bxd, oxd), np.where(e, byd, oyd)
+        return psid, oxd, oyd
+
     def contact_points(self, c: np.ndarray, s: np.ndarray, *, rim: bool = True):
         """Offset ``(ox, oy)`` of the contact point from joint A and the point ``(px, py)``, for headings ``(c, s)``.
 
