@@ -25,30 +25,32 @@ from __future__ import annotations
 import sympy as sp
 
 
-class sgn_eps(sp.Function):
-    """Regularised sign (compact law); see the module docstring."""
+class _Regularised(sp.Function):
+    """``f(x, eps)`` of the low-speed laws, printed ``\\operatorname{<operator>}_{eps}(x)``."""
 
     nargs = 2
     law = "compact"
+    operator = ""
 
     def _latex(self, printer):
         x, eps = self.args
-        return r"\operatorname{sgn}_{%s}\left(%s\right)" % (printer._print(eps), printer._print(x))
+        return r"\operatorname{%s}_{%s}\left(%s\right)" % (self.operator, printer._print(eps), printer._print(x))
+
+
+class sgn_eps(_Regularised):
+    """Regularised sign (compact law); see the module docstring."""
+
+    operator = "sgn"
 
 
 class sgn_eps_smooth(sgn_eps):
     law = "smooth"
 
 
-class abs_eps(sp.Function):
+class abs_eps(_Regularised):
     """Regularised absolute value (compact law); see the module docstring."""
 
-    nargs = 2
-    law = "compact"
-
-    def _latex(self, printer):
-        x, eps = self.args
-        return r"\operatorname{abs}_{%s}\left(%s\right)" % (printer._print(eps), printer._print(x))
+    operator = "abs"
 
 
 class abs_eps_smooth(abs_eps):
