@@ -8,6 +8,7 @@ import numpy as np
 
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import AnalyticOptions
+from agv_mj.formats.signals import Signal
 from agv_mj.vehicle import stability
 
 
@@ -20,6 +21,8 @@ class InputArrays:
         self.model = model
         self.schedules = schedules
         self.has_voltage = any(s.voltage_V for s in schedules)
+        # Steering that moves between its jumps (ramps, tables, sines) has a rate; constants and steps have none.
+        self.has_steer_rate = any(type(sig).rate is not Signal.rate for s in schedules for sig in s.steer_rad.values())
         self._last_t, self._last = None, None
 
     def _eval(self, group: str, t: float, fill: float = 0.0, rate: bool = False) -> np.ndarray:
@@ -30,13 +33,14 @@ class InputArrays:
         return out
 
     def at(self, t: float):
-        """``(steer, current, voltage or None, steer rate)`` at time ``t`` (the last time is cached: RK4 asks twice).
+        """``(steer, current, voltage or None, steer rate or None)`` at time ``t`` (the last time is cached: RK4 asks twice).
 
         ``voltage`` is NaN for the units whose motor is driven by its current.
         """
         if self._last_t != t:
             volt = self._eval("voltage_V", t, np.nan) if self.has_voltage else None
-            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt, self._eval("steer_rad", t, rate=True))
+            rate = self._eval("steer_rad", t, rate=True) if self.has_steer_rate else None
+            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt, rate)
             self._last_t = t
         return self._last
 
