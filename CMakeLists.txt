@@ -33,11 +33,24 @@ set_target_properties(agv_mj_wheel_law PROPERTIES
 
 # The compiled analytic engine (agv_mj/native/analytic.c): plain C and libm,
 # loaded with ctypes by agv_mj/analytic/compiled.py.
-add_library(agv_mj_analytic SHARED agv_mj/native/analytic.c)
+# With it the path-tracking controller (agv_mj/native/control.c) and its closed loop.
+add_library(agv_mj_analytic SHARED agv_mj/native/analytic.c agv_mj/native/control.c)
 target_link_libraries(agv_mj_analytic PRIVATE m)
 target_compile_options(agv_mj_analytic PRIVATE -O2 -Wall -Wextra -ffp-contract=off)
 
-install(TARGETS agv_mj_wheel_law agv_mj_analytic LIBRARY DESTINATION agv_mj/_native)
+# The closed loop on MuJoCo (agv_mj/native/track_mujoco.c): the same model and
+# controller sources, stepping MuJoCo's data in C; loaded with ctypes by
+# agv_mj/control/native.py. Only agv_track_mujoco is exported.
+add_library(agv_mj_track SHARED agv_mj/native/analytic.c agv_mj/native/control.c agv_mj/native/track_mujoco.c)
+target_include_directories(agv_mj_track PRIVATE "${MUJOCO_DIR}/include")
+target_link_libraries(agv_mj_track PRIVATE "${MUJOCO_LIB}" m)
+target_compile_options(agv_mj_track PRIVATE -O2 -Wall -Wextra -ffp-contract=off)
+set_target_properties(agv_mj_track PROPERTIES
+  C_VISIBILITY_PRESET hidden
+  BUILD_RPATH "${MUJOCO_DIR}"
+  INSTALL_RPATH "$ORIGIN/../../mujoco")
+
+install(TARGETS agv_mj_wheel_law agv_mj_analytic agv_mj_track LIBRARY DESTINATION agv_mj/_native)
 # The mujoco version the plugin links: agv_mj.mujoco.plugin checks it before loading.
 file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/mujoco_version.txt" "${MUJOCO_VERSION}\n")
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/mujoco_version.txt" DESTINATION agv_mj/_native)

@@ -65,7 +65,7 @@ def test_the_shipped_controller_through_the_env_is_agv_mj_track(engine):
         rewards.append(reward)
         if terminated or truncated:
             break
-    run = track(spec, ref, engine)
+    run = track(spec, ref, engine, loop="python")  # the Python tracker's loop; the compiled one is its twin (tests/test_native_track.py)
     assert not terminated
     np.testing.assert_array_equal(np.array(states), run.states)
     assert max(-r for r in rewards) < 0.5 + 1.0  # within 5 mm of the reference point, plus the energy term

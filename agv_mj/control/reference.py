@@ -150,6 +150,18 @@ class SpeedPlan:
         tau = last.t1 - last.t0
         return last.s0 + last.v0 * tau + 0.5 * last.a * tau * tau, 0.0, 0.0
 
+    def at_times(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`at` at every time of ``t`` (the same arithmetic, element by element)."""
+        t = np.asarray(t, dtype=float)
+        t1 = np.array([p.t1 for p in self.phases])
+        k = np.searchsorted(t1, t, side="right")  # the first phase with t < t1
+        inside = k < len(self.phases)
+        kk = np.minimum(k, len(self.phases) - 1)
+        t0, s0, v0, a = (np.array([getattr(p, f) for p in self.phases])[kk] for f in ("t0", "s0", "v0", "a"))
+        tau = np.where(inside, np.maximum(0.0, t - t0), t1[kk] - t0)
+        s = s0 + v0 * tau + 0.5 * a * tau * tau
+        return s, np.where(inside, v0 + a * tau, 0.0), np.where(inside, a, 0.0)
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -175,6 +187,12 @@ class Reference:
             "yaw_rate": v * float(k),
             "yaw_accel": a * float(k) + v * v * float(dk),
         }
+
+    def samples(self, t: np.ndarray) -> dict:
+        """:meth:`at` at every time of ``t``: arrays of the same keys."""
+        s, v, a = self.plan.at_times(t)
+        x, y, h, k, dk = self.track.at(s)
+        return {"s": s, "x": x, "y": y, "heading": h, "speed": v, "accel": a, "yaw_rate": v * k, "yaw_accel": a * k + v * v * dk}
 
 
 def reference_of(path: PathFile, cruise_mps: float | None = None) -> Reference:

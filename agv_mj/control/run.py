@@ -14,6 +14,7 @@ import numpy as np
 from agv_mj import engines
 from agv_mj.analytic.model import ITH
 from agv_mj.analytic.run import model_of
+from agv_mj.control import native
 from agv_mj.control.reference import Reference
 from agv_mj.control.tracker import Gains, Tracker, wrap
 from agv_mj.errors import EngineError
@@ -21,6 +22,8 @@ from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.vehicle.prepared import prepare
 
 SETTLE_S = 2.0  # the run goes on this long after the reference comes to rest
+WINDOW_M = 0.5  # the nearest point of the path is looked for this far along it from the last one
+LOOPS = ("compiled", "python")
 MAX_TICKS = 1_000_000  # control periods of one run (10^4 s at 100 Hz): its arrays and its minutes stay bounded
 
 
@@ -82,20 +85,51 @@ def track(
     analytic: AnalyticOptions | None = None,
     mujoco: MujocoOptions | None = None,
     diverged_m: float = 1.0,
+    loop: str = "compiled",
 ) -> TrackRun:
     """Run the closed loop from rest at the path's start until the reference has rested :data:`SETTLE_S`.
 
     ``vehicle``: a spec or a prepared vehicle (prepared under ``model``). A
     cross-track error beyond ``diverged_m`` ends the run early (the metrics show it).
+    ``loop``: ``compiled`` runs the controller in C with the engine
+    (:mod:`agv_mj.control.native`; the Python loop where the engine has no
+    compiled twin: the numpy engine, MuJoCo's Python wheel law); ``python``
+    runs :class:`~agv_mj.control.tracker.Tracker` at every tick (its readable twin).
     """
+    if loop not in LOOPS:
+        raise EngineError(f"loop = {loop!r}: choose one of {', '.join(LOOPS)}")
     check_length(reference, 1.0 / gains.rate_hz)
     vehicle = prepare(vehicle, model)
     plant = engines.plant(vehicle, engine=engine, analytic=analytic, mujoco=mujoco)
     ctl = Tracker(model_of(vehicle), reference, gains)
-    nstate, n = ctl.model.nstate, vehicle.n
     T = ctl.dt
     k_end = int(round((reference.duration_s + SETTLE_S) / T))
     t = np.arange(k_end + 1) * T
+    if loop == "compiled" and native.available(engine, plant):
+        run = native.run_analytic if engine == "analytic" else native.run_mujoco
+        rec = run(plant, ctl, reference, t, window_m=WINDOW_M, diverged_m=diverged_m)
+        sl = slice(0, rec.struct.last + 1)
+        return TrackRun(
+            engine=engine,
+            time_s=t[sl],
+            point_xy=rec.P[sl],
+            states=rec.Q[sl],
+            steer=rec.S[sl],
+            current=rec.I[sl],
+            cross_track_m=rec.E[sl],
+            heading_err_rad=rec.H[sl],
+            ref_xy=rec.RP[sl],
+            omega=rec.W[sl],
+            qpos=None if rec.QP is None else rec.QP[sl],
+            F_z=rec.Z[sl],
+        )
+    return _python_loop(plant, ctl, reference, engine, t, diverged_m)
+
+
+def _python_loop(plant, ctl: Tracker, reference: Reference, engine: str, t: np.ndarray, diverged_m: float) -> TrackRun:
+    """The closed loop with the Python tracker at every tick."""
+    nstate, n, T = ctl.model.nstate, ctl.model.n, ctl.dt
+    k_end = len(t) - 1
     Q = np.zeros((k_end + 1, nstate))
     P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))
     S, I, W, Z = np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.full((k_end + 1, n), np.nan)
@@ -114,7 +148,7 @@ def track(
             QP[k] = plant.configuration()
         P[k] = ctl.point(meas.q)
         RP[k] = ctl.last_ref["x"], ctl.last_ref["y"]
-        s_guess, E[k], h = reference.track.nearest(P[k, 0], P[k, 1], s_guess)
+        s_guess, E[k], h = reference.track.nearest(P[k, 0], P[k, 1], s_guess, WINDOW_M)
         H[k] = wrap(meas.q[ITH] - h)
         if abs(E[k]) > diverged_m or not np.all(np.isfinite(meas.q)):
             last = k

@@ -427,6 +427,14 @@ int agv_outputs(const agv_model* m, const double* q, const double* steer, const 
   return evaluate(m, &g, q, steer, NULL, current, voltage, use_voltage, acc, out);
 }
 
+int agv_contact_points(const agv_model* m, const double* q, const double* steer, double* c, double* s, double* px, double* py) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  Geometry g = {.valid = 0};
+  geometry(m, q, steer, &g);
+  for (int i = 0; i < m->n; i++) c[i] = g.c[i], s[i] = g.s[i], px[i] = g.px[i], py[i] = g.py[i];
+  return AGV_OK;
+}
+
 static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current, const double* voltage,
                  const int* use_voltage, double* dq) {
   double a[AGV_MAX_K];

@@ -75,6 +75,9 @@ int agv_rhs(const agv_model* m, const double* q, const double* steer, const doub
 // Accelerations (k) and the per-unit outputs (AGV_NOUT x n, row per output) at q.
 int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* acc, double* out);
 
+// Every unit's heading (cos, sin) and contact point in the body frame at q and the steering inputs.
+int agv_contact_points(const agv_model* m, const double* q, const double* steer, double* c, double* s, double* px, double* py);
+
 // The state after ideal steering angles jump from steer_before to steer_after (q updated in place).
 int agv_steering_jump(const agv_model* m, double* q, const double* steer_before, const double* steer_after);
 
