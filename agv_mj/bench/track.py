@@ -1,13 +1,14 @@
 """``agv-mj bench track``: what the closed loop costs against the open loop, and a closed-loop batch's throughput.
 
 For each vehicle and engine, in one run: the wall time of ``agv-mj track``'s
-loop (the Python controller at every 10 ms tick) per simulated second, over
-the wall time per simulated second of the same engine running the same
-vehicle open loop for the same time, the run's median inputs held (one
-``simulate`` call). The issue's target is a ratio of at most
-1.5 (the controller at engine speed); the ratio printed is what the loop
-costs today. Then a batch of closed-loop runs (speeds spread around the
-cruise speed) on a thread pool: runs and simulated seconds per wall second.
+loop per simulated second (the compiled loop, the controller in C:
+:mod:`agv_mj.control.native`), over the wall time per simulated second of
+the same engine running the same vehicle open loop for the same time, the
+run's median inputs held (one ``simulate`` call). The issue's target is a
+ratio of at most 1.5. The Python loop (the tracker at every tick, the
+compiled loop's readable twin) is timed beside it. Then a batch of
+closed-loop runs (speeds spread around the cruise speed) on a thread pool,
+per engine: runs and simulated seconds per wall second.
 """
 
 from __future__ import annotations
@@ -38,21 +39,30 @@ def closed_over_open(cases=DEFAULT_CASES, engines=("analytic", "mujoco")) -> dic
     from agv_mj.formats.shipped import resolve
 
     out = {}
-    print(f"{'vehicle':16s} {'path':12s} {'engine':9s} {'sim s':>7s} {'closed s':>9s} {'open s':>8s} {'ratio':>7s}  (target <= 1.5)")
+    print(
+        f"{'vehicle':16s} {'path':12s} {'engine':9s} {'sim s':>7s} {'closed s':>9s} {'open s':>8s} {'ratio':>7s}  (target <= 1.5)"
+        f"  {'python loop s':>13s} {'its ratio':>9s}"
+    )
     for veh, path, speed in cases:
         v = _vehicle(veh)
         ref = reference_of(load_path(resolve(path, "paths")), speed)
         for engine in engines:
             t0 = time.perf_counter()
-            run = track(v, ref, engine)
+            run = track(v, ref, engine, loop="compiled")
             closed = time.perf_counter() - t0
             sched = _open_loop_schedule(run, v.spec)
             t0 = time.perf_counter()
             eng.simulate(v, sched, engine=engine, output_dt_s=0.01)
             opened = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            track(v, ref, engine, loop="python")
+            python = time.perf_counter() - t0
             sim = float(run.time_s[-1])
             out[(veh, engine)] = closed / opened
-            print(f"{veh:16s} {path:12s} {engine:9s} {sim:7.1f} {closed:9.2f} {opened:8.2f} {closed / opened:7.2f}")
+            print(
+                f"{veh:16s} {path:12s} {engine:9s} {sim:7.1f} {closed:9.2f} {opened:8.2f} {closed / opened:7.2f}"
+                f"{'':17s}{python:13.2f} {python / opened:9.2f}"
+            )
     return out
 
 
@@ -79,7 +89,7 @@ def batch_throughput(runs: int = 256, vehicle: str = "concic3", path: str = "lan
         return float(r.time_s[-1])
 
     t0 = time.perf_counter()
-    with ThreadPoolExecutor(workers) as pool:
+    with ThreadPoolExecutor(workers) as pool:  # the analytic loop releases the GIL; MuJoCo's holds it (its warning handler is Python's)
         sims = list(pool.map(one, speeds))
     wall = time.perf_counter() - t0
     print(

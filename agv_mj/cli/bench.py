@@ -75,7 +75,10 @@ def _track(args) -> None:
     from agv_mj.bench.track import batch_throughput, closed_over_open
 
     closed_over_open()
-    batch_throughput(runs=args.runs)
+    from agv_mj import engines
+
+    for engine in engines.NAMES:
+        batch_throughput(runs=args.runs, engine=engine)
 
 
 BENCHES = {

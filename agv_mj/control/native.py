@@ -30,6 +30,8 @@ from agv_mj.analytic import compiled
 from agv_mj.analytic.compiled import _D, _I, _d, _ptr
 from agv_mj.control.inverse import RCOND
 from agv_mj.control.tracker import HOLD_MPS, Tracker
+from agv_mj.engines.analytic import AnalyticPlant
+from agv_mj.engines.mujoco import MujocoPlant
 from agv_mj.errors import EngineError
 
 TRACK_LIBRARY = "libagv_mj_track.so"
@@ -329,10 +331,13 @@ def _raise(rc: int, rec: Records, t: np.ndarray, T: float) -> None:
         raise EngineError(f"the closed loop: the compiled engine refused the model (code {rc})")
 
 
-def available(engine: str, plant) -> bool:
-    """Whether the compiled loop can run this plant (else the Python loop does)."""
+def loop_for(plant):
+    """The compiled loop that runs this plant, or None (the Python loop runs): the analytic plant's compiled model, MuJoCo's with the
+    native wheel law and the track library built."""
     if not compiled.available():
-        return False
-    if engine == "analytic":
-        return True
-    return track_library() is not None and plant.sim.readout.plugin_state is not None
+        return None
+    if isinstance(plant, AnalyticPlant):
+        return run_analytic
+    if isinstance(plant, MujocoPlant) and plant.sim.readout.plugin_state is not None and track_library() is not None:
+        return run_mujoco
+    return None

@@ -105,8 +105,8 @@ def track(
     T = ctl.dt
     k_end = int(round((reference.duration_s + SETTLE_S) / T))
     t = np.arange(k_end + 1) * T
-    if loop == "compiled" and native.available(engine, plant):
-        run = native.run_analytic if engine == "analytic" else native.run_mujoco
+    run = native.loop_for(plant) if loop == "compiled" else None
+    if run is not None:
         rec = run(plant, ctl, reference, t, window_m=WINDOW_M, diverged_m=diverged_m)
         sl = slice(0, rec.struct.last + 1)
         return TrackRun(
