@@ -12,6 +12,7 @@ from agv_mj.testing import ParityError, case_files
 
 ROOT = Path(__file__).parent.parent
 CASES = case_files(ROOT / "compare")
+pytestmark = pytest.mark.xdist_group("compare")  # one worker runs the cases once (agv_mj.compare.docs caches them) for docs too
 
 
 def test_cases_are_shipped():

@@ -200,6 +200,7 @@ def ray_cluster(tmp_path_factory):
     shutil.rmtree(short, ignore_errors=True)
 
 
+@pytest.mark.xdist_group("ray")  # one cluster per worker: all on one
 def test_ray_and_local_give_the_same_rows(tmp_path, ray_cluster):
     d = load_design(sweep_file(tmp_path))
     local = rows_of(run_sweep(d, tmp_path / "l.parquet").table)
@@ -220,6 +221,7 @@ def kills_its_worker_once(path, sha, a, b, engines):
     return timed_task(path, sha, a, b, engines)
 
 
+@pytest.mark.xdist_group("ray")  # one cluster per worker: all on one
 def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path, ray_cluster):
     import ray.cloudpickle
 
@@ -292,6 +294,7 @@ def test_closed_loop_keys_are_checked(tmp_path):
         load_design(f)
 
 
+@pytest.mark.xdist_group("ray")  # one cluster per worker: all on one
 def test_closed_loop_sweep_local_and_ray_give_the_same_rows(tmp_path, ray_cluster):
     d = load_design(closed_loop_file(tmp_path))
     local = rows_of(run_sweep(d, tmp_path / "l.parquet").table)

@@ -91,10 +91,11 @@ def closed_loop_eigenvalues(model: Model, speed_mps: float, gains: Gains = Gains
     """Continuous-time equivalents of the closed loop's eigenvalues about straight running at ``speed_mps``, sorted by real part (largest
     first).
     """
-    ref = reference_of(straight_path(1e4, speed_mps))
-    q0, steer0, _ = cruise_point(model, speed_mps)
     T = 1.0 / gains.rate_hz
     t0 = math.ceil(speed_mps / 1.0 / T + 10) * T  # in the cruise phase
+    # Long enough to cruise past t0 + T (braking takes speed^2 / accel): a longer path tabulates more and changes nothing.
+    ref = reference_of(straight_path(speed_mps * (t0 + 2.0) + speed_mps**2 + 1.0, speed_mps))
+    q0, steer0, _ = cruise_point(model, speed_mps)
     s0 = ref.at(t0)["s"]
     nq, n = model.nstate, model.n
 
