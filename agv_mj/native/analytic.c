@@ -435,6 +435,18 @@ int agv_contact_points(const agv_model* m, const double* q, const double* steer,
   return AGV_OK;
 }
 
+int agv_rolling_speeds(const agv_model* m, const double* q, const double* steer, double* omega) {
+  if (bad_model(m)) return AGV_BAD_MODEL;
+  Geometry g = {.valid = 0};
+  geometry(m, q, steer, &g);
+  const double u = q[IU], v = q[IV], r = q[IR];
+  for (int i = 0; i < m->n; i++) {  // as accelerations(): the contact point's velocity along the heading, over R
+    const double pd = g.psidot[i], vx = u - r * g.py[i] - pd * g.oy[i], vy = v + r * g.px[i] + pd * g.ox[i];
+    omega[i] = (g.c[i] * vx + g.s[i] * vy) / m->R[i];
+  }
+  return AGV_OK;
+}
+
 static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current, const double* voltage,
                  const int* use_voltage, double* dq) {
   double a[AGV_MAX_K];

@@ -78,6 +78,9 @@ int agv_outputs(const agv_model* m, const double* q, const double* steer, const 
 // Every unit's heading (cos, sin) and contact point in the body frame at q and the steering inputs.
 int agv_contact_points(const agv_model* m, const double* q, const double* steer, double* c, double* s, double* px, double* py);
 
+// Every wheel's rolling speed v_long / R [rad/s] at q and the steering inputs (the outputs' omega row, without the dynamics).
+int agv_rolling_speeds(const agv_model* m, const double* q, const double* steer, double* omega);
+
 // The state after ideal steering angles jump from steer_before to steer_after (q updated in place).
 int agv_steering_jump(const agv_model* m, double* q, const double* steer_before, const double* steer_after);
 

@@ -148,9 +148,8 @@ int agv_track_tick(const agv_model* m, const agv_tracker* c, agv_tracker_state* 
   int use[AGV_MAX_UNITS] = {0};
   int rc;
   // The wheels' rolling speeds over the ground at the steering last commanded.
-  if ((rc = agv_outputs(m, q, st->last_steer, zero, zero, use, acc, out))) return rc;
   double omega[AGV_MAX_UNITS];
-  for (int i = 0; i < n; i++) omega[i] = out[4 * n + i];
+  if ((rc = agv_rolling_speeds(m, q, st->last_steer, omega))) return rc;
   // Kanayama's law on the tracked point.
   const double th = q[ITH], ct = cos(th), sth = sin(th);
   const double px = q[IX] + ct * c->x_P, py = q[IY] + sth * c->x_P;
@@ -278,20 +277,21 @@ int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track
   agv_tracker_state st;
   memset(&st, 0, sizeof st);
   double q[AGV_NBODY + 2 * AGV_MAX_UNITS], steer_h[AGV_MAX_UNITS] = {0}, current_h[AGV_MAX_UNITS] = {0}, zero[AGV_MAX_UNITS] = {0};
-  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], acc[AGV_MAX_K], outs[AGV_NOUT * AGV_MAX_UNITS];
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], omega[AGV_MAX_UNITS], acc[AGV_MAX_K], outs[AGV_NOUT * AGV_MAX_UNITS];
   memcpy(q, q0, sizeof(double) * ns);
   double s_guess = 0.0;
   int rc;
   out->last = r->nk - 1;
   out->reason = AGV_TRACK_DONE;
   for (int k = 0; k < r->nk; k++) {
-    // Measure: the spins and loads at the inputs held over the last period.
-    if ((rc = agv_outputs(m, q, steer_h, current_h, zero, use, acc, outs))) return rc;
+    // Measure: the spins and loads at the inputs held over the last period (the loads are the static ones unless they transfer).
+    if ((rc = agv_rolling_speeds(m, q, steer_h, omega))) return rc;
+    if (m->dynamic && (rc = agv_outputs(m, q, steer_h, current_h, zero, use, acc, outs))) return rc;
     if ((rc = agv_track_tick(m, c, &st, r, k, q, steer, current))) return rc;
     memcpy(out->Q + (size_t)k * ns, q, sizeof(double) * ns);
     for (int i = 0; i < n; i++) {
       out->S[(size_t)k * n + i] = steer[i], out->I[(size_t)k * n + i] = current[i];
-      out->W[(size_t)k * n + i] = outs[4 * n + i], out->Z[(size_t)k * n + i] = outs[3 * n + i];
+      out->W[(size_t)k * n + i] = omega[i], out->Z[(size_t)k * n + i] = m->dynamic ? outs[3 * n + i] : m->F_static[i];
     }
     const double px = q[IX] + cos(q[ITH]) * c->x_P, py = q[IY] + sin(q[ITH]) * c->x_P;
     out->P[2 * k] = px, out->P[2 * k + 1] = py;
