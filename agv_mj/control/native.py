@@ -257,7 +257,7 @@ def track_library():
     return _track_lib
 
 
-def mujoco_io(plant, keep: _Keep, warnings) -> _MjIO:
+def mujoco_io(plant, keep: _Keep, warnings, T: float) -> _MjIO:
     """Where the loop reads and writes in the plant's model and data, named once."""
     sim, m = plant.sim, plant.m
     col = sim.sensor_columns
@@ -274,7 +274,7 @@ def mujoco_io(plant, keep: _Keep, warnings) -> _MjIO:
     for name, a in sim.steer_act.items():
         steer[names.index(name)] = a
     return _MjIO(
-        nstep=max(1, int(round(plant.T / m.opt.timestep))),
+        nstep=max(1, int(round(T / m.opt.timestep))),  # as MujocoPlant.advance
         pos=start("origin_pos"),
         quat=start("chassis_quat"),
         lin=start("origin_velocity"),
@@ -302,8 +302,7 @@ def run_mujoco(plant, ctl: Tracker, reference, t: np.ndarray, *, window_m: float
 
     L = track_library()
     keep = _Keep()
-    plant.T = ctl.dt
-    io = mujoco_io(plant, keep, list(WARNINGS))
+    io = mujoco_io(plant, keep, list(WARNINGS), ctl.dt)
     tk, rf = tracker_struct(ctl, keep), reference_struct(reference, t, keep, window_m=window_m, diverged_m=diverged_m)
     rec = Records(len(t), ctl.model.nstate, ctl.model.n, plant.m.nq)
     with captured_warnings():
