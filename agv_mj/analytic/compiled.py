@@ -76,12 +76,13 @@ class _Options(C.Structure):
 _lib = None
 
 
-def library_path() -> Path | None:
-    env = os.environ.get(ENV_VAR)
+def library_path(library: str = LIBRARY, env_var: str = ENV_VAR) -> Path | None:
+    """A built native library: ``$env_var``, else ``agv_mj/_native/`` in this package or on ``sys.path``."""
+    env = os.environ.get(env_var)
     if env:
         return Path(env)
     for base in (Path(__file__).resolve().parent.parent, *(Path(p) / "agv_mj" for p in sys.path)):
-        p = base / "_native" / LIBRARY
+        p = base / "_native" / library
         if p.exists():
             return p
     return None

@@ -19,9 +19,6 @@ tick are computed here, vectorised, before the run.
 from __future__ import annotations
 
 import ctypes as C
-import os
-import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -224,22 +221,11 @@ def run_analytic(plant, ctl: Tracker, reference, t: np.ndarray, *, window_m: flo
 _track_lib = None
 
 
-def track_library_path() -> Path | None:
-    env = os.environ.get(ENV_VAR)
-    if env:
-        return Path(env)
-    for base in (Path(__file__).resolve().parent.parent, *(Path(p) / "agv_mj" for p in sys.path)):
-        p = base / "_native" / TRACK_LIBRARY
-        if p.exists():
-            return p
-    return None
-
-
 def track_library():
     """``libagv_mj_track.so``, loaded once, or None where it is not built (the Python loop runs)."""
     global _track_lib
     if _track_lib is None:
-        path = track_library_path()
+        path = compiled.library_path(TRACK_LIBRARY, ENV_VAR)
         if path is None or not path.exists():
             return None
         L = C.PyDLL(str(path))  # the GIL held: MuJoCo calls Python's warning handler

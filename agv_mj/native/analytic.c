@@ -12,16 +12,9 @@
 #include <math.h>
 #include <string.h>
 
+#include "state_index.h"
 #include "wheel_law.h"
 
-#define IX 0
-#define IY 1
-#define ITH 2
-#define IPHI 3
-#define IU 4
-#define IV 5
-#define IP 6
-#define IR 7
 
 // ------------------------------------------------------------------ inputs
 

@@ -3,15 +3,11 @@
 // pinv by LAPACK's SVD there: the twins agree to rounding, not bit for bit).
 
 #include "control.h"
+#include "state_index.h"
 
 #include <math.h>
 #include <string.h>
 
-#define IX 0
-#define IY 1
-#define ITH 2
-#define IU 4
-#define IR 7
 
 double agv_pymod(double a, double b) {
   double r = fmod(a, b);

@@ -9,16 +9,9 @@
 #include <string.h>
 
 #include "control.h"
+#include "state_index.h"
 
 #define EXPORT __attribute__((visibility("default")))
-#define IX 0
-#define IY 1
-#define ITH 2
-#define IPHI 3
-#define IU 4
-#define IV 5
-#define IP 6
-#define IR 7
 
 // Where the loop reads and writes in mjModel / mjData (-1: none).
 typedef struct {
