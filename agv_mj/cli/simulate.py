@@ -62,4 +62,8 @@ def run(args) -> int:
     if note:
         print(note, file=sys.stderr)
     print(f"wrote {args.output}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
+    from agv_mj.vehicle.support import support_report
+
+    for line in support_report(vehicle, trace).lines():  # wheel lift and tip-over (the support polygon)
+        print(line)
     return 0
