@@ -13,6 +13,7 @@ from mujoco import rollout
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
 from agv_mj.compare.case import load_case
+from agv_mj.formats.forces import BrushTyre
 from agv_mj.formats.options import ModelOptions, MujocoOptions
 from agv_mj.formats.signals import Signal
 from agv_mj.mujoco import plugin
@@ -31,11 +32,15 @@ CASES = [
     ("four_ds", MujocoOptions(), ModelOptions(steering="servo", regularisation="smooth")),  # Type A offsets, steering servos
     # Type B columns steered from 0.1 s: cambered wheels (rim contact, the couple about n), contact loads
     ("four_ds_type_b", MujocoOptions(base="free", load="contact"), ModelOptions(type_b="exact")),
+    ("four_ds_brush", MujocoOptions(), ModelOptions()),  # brush tyres on a low-mu floor: the side forces partly saturated
 ]
 
 
 def _spec(name):
     """A shipped model, or the Type B case's vehicle with its front pair steered 0.3 rad from 0.1 s."""
+    if name == "four_ds_brush":
+        spec = load_spec(MODELS / "four_ds.toml")
+        return replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=0.05)) for u in spec.units))
     if name != "four_ds_type_b":
         return load_spec(MODELS / f"{name}.toml")
     spec = load_case(MODELS.parent / "compare" / "four_ds_type_b.toml").spec
@@ -205,6 +210,7 @@ def _spec_with(config_edit, instance=0):
             "attribute 'k1' has 60 numbers but the instance is on 4 wheel bodies",
         ),  # never written past the wheels
         (lambda c: c.update(tau_slip="0"), "attribute 'tau_slip' = 0 must be > 0"),
+        (lambda c: c.update(mu="0 0 -0.5 0"), "attribute 'mu' = -0.5 must be >= 0"),
         (lambda c: c.update(v_eps="1e-300"), "attribute 'v_eps' = 1e-300 must be >= 1e-09"),
         (lambda c: c.update(v_eps="nan"), "attribute 'v_eps' = \"nan\" is not a finite number"),
         (lambda c: c.update(v_eps=" ".join(["0.05"] * 60)), "attribute 'v_eps' = \"0.05 0.05"),  # once a stack overflow

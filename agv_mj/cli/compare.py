@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from agv_mj.cli.options import shipped
@@ -36,6 +37,10 @@ def run(args) -> int:
         check_output(args.json, flag="--json", suffixes=(".json",), inputs=[args.case]),
     )
     case = load_case(args.case)
+    from agv_mj.formats.forces import tyre_note
+
+    if tyre_note(case.spec.units):
+        print(tyre_note(case.spec.units), file=sys.stderr)
     result = compare(case)
     print(format_report(result))
     if args.save:

@@ -6,6 +6,7 @@ import sys
 
 from agv_mj.cli.options import add_options, read_options, shipped
 from agv_mj.cli.progress import ProgressBar
+from agv_mj.formats.forces import tyre_note
 from agv_mj.formats.options import ENGINE_NAMES, AnalyticOptions, ModelOptions, MujocoOptions, RunOptions
 
 
@@ -59,8 +60,9 @@ def run(args) -> int:
     trace.write(args.output)
     engine = engines.get(args.engine)
     note = engine.step_note(engines.options_of(engine, analytic=opts[AnalyticOptions], mujoco=opts[MujocoOptions]), trace)
-    if note:
-        print(note, file=sys.stderr)
+    for line in (note, tyre_note(vehicle.spec.units)):
+        if line:
+            print(line, file=sys.stderr)
     print(f"wrote {args.output}: {len(trace['time_s'])} rows, {len(trace.names)} columns")
     from agv_mj.vehicle.support import support_report
 

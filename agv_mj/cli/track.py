@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from agv_mj.cli.options import shipped
 from agv_mj.formats.options import ENGINE_NAMES as NAMES
 
@@ -43,6 +45,10 @@ def run(args) -> int:
 
     vehicle = prepare(args.file)
     spec = vehicle.spec
+    from agv_mj.formats.forces import tyre_note
+
+    if tyre_note(spec.units):
+        print(tyre_note(spec.units), file=sys.stderr)
     path = load_path(args.path)
     ref = reference_of(path, args.speed)
     engines = NAMES if args.engine == "both" else (args.engine,)

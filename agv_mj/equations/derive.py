@@ -40,6 +40,7 @@ import sympy as sp
 from agv_mj.equations.functions import Symbols, absf, clip, sgn
 from agv_mj.equations.kane import KaneInertia
 from agv_mj.equations.records import Derivation, Equation, Step
+from agv_mj.errors import EngineError
 from agv_mj.formats.vehicle import GRAVITY_MPS2
 from agv_mj.vehicle.describe import counts
 from agv_mj.vehicle.prepared import PreparedVehicle, prepare
@@ -54,6 +55,12 @@ def _num(x) -> float:
 def derive(vehicle, options=None) -> Derivation:
     """The derivation of ``vehicle`` (a spec or prepared vehicle) under its model options."""
     pv: PreparedVehicle = prepare(vehicle, options)
+    brush = [u.name for u, mu in zip(pv.spec.units, pv.arrays.mu) if mu > 0]
+    if brush:  # a piecewise force law the thesis's procedure has no step for
+        raise EngineError(
+            f"{pv.spec.source}: the derivation is the thesis's, with its linear tyre; the units {', '.join(map(repr, brush))} have a "
+            "brush tyre (tyre.model = 'brush'): remove it to derive the equations"
+        )
     return _Deriver(pv).run()
 
 

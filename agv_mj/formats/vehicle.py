@@ -18,6 +18,7 @@ from typing import Annotated, ClassVar, Literal, Mapping
 import numpy as np
 
 from agv_mj.formats.declare import Tagged, Variants, decl, register_tagged
+from agv_mj.formats.forces import CorneringSideFriction, CoulombSideFriction, SideFriction, Tyre  # noqa: F401 (part of the file format)
 from agv_mj.formats.signals import Schedule
 
 MAX_UNITS = 64  # AGV_MAX_UNITS of agv_mj/native/analytic.h
@@ -86,31 +87,6 @@ class SpeedRolling:
 
 RollingResistance = register_tagged(
     Annotated[ConstantRolling | SpeedRolling, Tagged("model", "Rolling resistance F_f = f_r * F_z opposing the rolling direction.")]
-)
-
-
-@dataclass(frozen=True, kw_only=True)
-class CoulombSideFriction:
-    """Coulomb-like side force F_c = k_cn * F_z opposing the side slip."""
-
-    TAG: ClassVar[str] = "coulomb"
-    law: ClassVar[str] = "coulomb"
-    k_cn: float = decl(doc="Side-friction coefficient k_cn.", gt=0)
-    cornering_stiffness_N_per_rad: ClassVar[None] = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class CorneringSideFriction:
-    """Linear side force F_c = -C_alpha * alpha, like a tyre."""
-
-    TAG: ClassVar[str] = "cornering"
-    law: ClassVar[str] = "cornering"
-    cornering_stiffness_N_per_rad: float = decl(doc="Cornering stiffness C_alpha of the caster wheel.", gt=0)
-    k_cn: ClassVar[None] = None
-
-
-SideFriction = register_tagged(
-    Annotated[CoulombSideFriction | CorneringSideFriction, Tagged("law", "How a caster resists side slip of its contact point.")]
 )
 
 
@@ -285,6 +261,10 @@ class Unit:
     motor: Motor | None = decl(None, doc="Drive motor.", kinds=_DRIVEN)
     caster: CasterGeometry | None = decl(None, doc="Swivel geometry.", kinds={"caster": True})
     side_friction: SideFriction | None = decl(None, doc="Side friction law of the caster.", kinds={"caster": True})
+    tyre: Tyre | None = decl(
+        None,
+        doc="Side-force law of the cornering stiffness: linear (the thesis's, the default) or brush (friction-limited, docs/limits.md).",
+    )
 
     @property
     def driven(self) -> bool:

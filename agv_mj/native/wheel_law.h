@@ -35,9 +35,20 @@ static inline double agv_slip_angle(double v_long, double v_lat, double eps, int
   return atan(v_lat / agv_soft_abs(v_long, eps, law));
 }
 
-// Lateral force: tyre -C alpha plus Coulomb side friction -k_cn F_z sat(v_lat).
-static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double eps, int law) {
-  return -cornering * alpha + -k_cn * fz * agv_sat(v_lat, eps, law);
+// The tyre's side force: -C alpha (mu = 0, the thesis's), else the brush model's in the slip angle (vehicle/wheel_law.py
+// lateral_force): with x = C |alpha| / (3 mu F_z): -C alpha (1 - x + x^2 / 3) for x < 1, -mu F_z sgn(alpha) beyond.
+static inline double agv_tyre_force(double alpha, double cornering, double fz, double mu) {
+  if (!(mu > 0.0)) return -cornering * alpha;
+  const double sigma = alpha, cap = mu * fz;
+  if (!(cap > 0.0)) return 0.0;
+  const double x = cornering * fabs(sigma) / (3.0 * cap);
+  if (x >= 1.0) return -copysign(cap, sigma);
+  return -cornering * sigma * (1.0 - x + x * x / 3.0);
+}
+
+// Lateral force: the tyre's plus Coulomb side friction -k_cn F_z sat(v_lat).
+static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double mu, double eps, int law) {
+  return agv_tyre_force(alpha, cornering, fz, mu) + -k_cn * fz * agv_sat(v_lat, eps, law);
 }
 
 // Rolling resistance -k1 (1 + k2 |v|) F_z sat(v_long).

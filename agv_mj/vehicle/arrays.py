@@ -96,6 +96,8 @@ class VehicleArrays:
                 self.C_alpha[i] = u.side_friction.cornering_stiffness_N_per_rad
             else:
                 self.k_cn[i] = u.side_friction.k_cn
+        # Friction-limited side force (brush): mu > 0; 0 is the thesis's linear law.
+        self.mu = f(lambda u: u.tyre.mu if u.tyre is not None else 0.0)
         self.k1 = f(lambda u: u.rolling_resistance.k1)
         self.k2 = f(lambda u: u.rolling_resistance.k2_s_per_m)
         mot = lambda g: f(lambda u: g(u.motor) if u.motor else 0.0)  # noqa: E731

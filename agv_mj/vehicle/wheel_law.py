@@ -53,9 +53,24 @@ def slip_angle(v_long, v_lat, eps, law: str = "compact"):
     return np.arctan(v_lat / soft_abs(v_long, eps, law))
 
 
-def lateral_force(alpha, cornering_stiffness):
-    """Cornering force ``-C_alpha * alpha`` [N] (thesis eq. 4.12)."""
-    return -cornering_stiffness * alpha
+def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None):
+    """Cornering force [N]: ``-C_alpha * alpha`` (thesis eq. 4.12) where ``mu`` is 0 (or not given), else the brush model's.
+
+    Brush (Pacejka, *Tire and Vehicle Dynamics*, 3rd ed., sec. 3.2.2, parabolic pressure) in the slip angle, with
+    ``x = C_alpha |alpha| / (3 mu F_z)``: ``-C_alpha alpha (1 - x + x^2 / 3)`` below full sliding (``x < 1``),
+    ``-mu F_z sgn(alpha)`` beyond. Slope ``C_alpha`` at 0, and exactly the thesis's law as ``mu`` grows. Pacejka writes it in
+    ``tan(alpha)``: below the slide (``alpha < 3 mu F_z / C_alpha``) the two differ by O(alpha^2) relative (0.2 % at 0.07 rad),
+    in it not at all (docs/limits.md). A wheel without load carries no brush force.
+    """
+    linear = -cornering_stiffness * alpha
+    if mu is None or not np.any(mu):
+        return linear
+    sigma = alpha
+    cap = mu * F_z
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = np.where(cap > 0, cornering_stiffness * np.abs(sigma) / (3.0 * cap), np.inf)
+        brush = np.where(x < 1.0, -cornering_stiffness * sigma * (1.0 - x + x * x / 3.0), -np.copysign(np.where(cap > 0, cap, 0.0), sigma))
+    return np.where(mu > 0, brush, linear)
 
 
 def coulomb_side_force(v_lat, F_z, k_cn, eps, law: str = "compact"):

@@ -1,0 +1,66 @@
+"""The force laws a vehicle file chooses per unit: the tyre's side force and a caster's side friction (docs/spec.md, docs/limits.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, ClassVar
+
+from agv_mj.formats.declare import Tagged, decl, register_tagged
+
+
+@dataclass(frozen=True, kw_only=True)
+class LinearTyre:
+    """The thesis's side force F_y = -C_alpha * alpha, without bound (eq. 4.12)."""
+
+    TAG: ClassVar[str] = "linear"
+    model: ClassVar[str] = "linear"
+    mu: ClassVar[float] = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class BrushTyre:
+    """The brush model's side force (Pacejka, Tire and Vehicle Dynamics, 3rd ed., sec. 3.2, parabolic pressure): slope C_alpha at 0,
+    saturating at mu * F_z (docs/limits.md)."""
+
+    TAG: ClassVar[str] = "brush"
+    model: ClassVar[str] = "brush"
+    mu: float = decl(doc="Friction coefficient of the tyre on the floor (0.01 to 5).", ge=0.01, le=5.0)
+
+
+Tyre = register_tagged(Annotated[LinearTyre | BrushTyre, Tagged("model", "Side-force law of the tyre (its cornering stiffness's).")])
+
+
+@dataclass(frozen=True, kw_only=True)
+class CoulombSideFriction:
+    """Coulomb-like side force F_c = k_cn * F_z opposing the side slip."""
+
+    TAG: ClassVar[str] = "coulomb"
+    law: ClassVar[str] = "coulomb"
+    k_cn: float = decl(doc="Side-friction coefficient k_cn.", gt=0)
+    cornering_stiffness_N_per_rad: ClassVar[None] = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class CorneringSideFriction:
+    """Linear side force F_c = -C_alpha * alpha, like a tyre."""
+
+    TAG: ClassVar[str] = "cornering"
+    law: ClassVar[str] = "cornering"
+    cornering_stiffness_N_per_rad: float = decl(doc="Cornering stiffness C_alpha of the caster wheel.", gt=0)
+    k_cn: ClassVar[None] = None
+
+
+SideFriction = register_tagged(
+    Annotated[CoulombSideFriction | CorneringSideFriction, Tagged("law", "How a caster resists side slip of its contact point.")]
+)
+
+
+def tyre_note(units) -> str | None:
+    """A line for the user where a unit has a brush tyre: what is friction-limited and what is not yet."""
+    brush = [u.name for u in units if u.tyre is not None and u.tyre.model == "brush"]
+    if not brush:
+        return None
+    return (
+        f"note: brush tyres on {', '.join(brush)}: their side forces are friction-limited, their traction and braking are not yet "
+        "(the analytic engine's wheels roll without slip, MuJoCo's slip law is stiff): docs/limits.md"
+    )

@@ -1,0 +1,111 @@
+"""The brush tyre (agv_mj.formats.forces.BrushTyre): the side force against its closed form in every implementation, its linear limit.
+
+Closed form (Pacejka, *Tire and Vehicle Dynamics*, 3rd ed. 2012, sec. 3.2.2, pure side slip, parabolic pressure), written here
+in the textbook's cubic: with ``lam = C_alpha |alpha| / (3 mu F_z)`` (the slip angle where Pacejka has tan(alpha): agv-mj's
+reading, so that a growing mu gives the thesis's law; docs/limits.md), the side force's magnitude is
+``mu F_z (3 lam - 3 lam^2 + lam^3)`` for ``lam <= 1`` and ``mu F_z`` beyond (full sliding), opposing the slip. The engines' own
+slip angles and loads at a state are fed to it (their outputs), so the test holds the force law, not the kinematics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agv_mj.analytic import compiled
+from agv_mj.analytic.model import IU, IV, Model
+from agv_mj.errors import EngineError
+from agv_mj.formats.forces import BrushTyre
+from agv_mj.vehicle.load import load_spec
+from helpers import analytic_run
+
+MODELS = Path(__file__).parent.parent / "models"
+
+
+def closed_form(alpha, C, F_z, mu):
+    lam = C * abs(alpha) / (3 * mu * F_z)
+    mag = mu * F_z * (3 * lam - 3 * lam**2 + lam**3) if lam <= 1 else mu * F_z
+    return -math.copysign(mag, alpha)
+
+
+def brushed(name, mu):
+    spec = load_spec(MODELS / f"{name}.toml")
+    return replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=mu)) for u in spec.units))
+
+
+# Side slips from 0 through the slide (alpha_sat = atan(3 mu F_z / C) is about 0.05 rad here), both signs.
+SLIPS = [0.0, 1e-6, 0.004, -0.02, 0.045, 0.08, -0.3]
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_side_force_is_the_closed_form(engine):
+    spec = brushed("four_ds", 0.6)
+    model = Model(spec)
+    a = model.arr
+    steer, current = np.zeros(model.n), np.zeros(model.n)
+    checked = 0
+    for s in SLIPS:
+        q = model.initial_state()
+        q[IU], q[IV] = 1.0, math.tan(s)  # pure translation: every wheel slips by about s
+        if engine == "compiled":
+            _, out = compiled.outputs(model.compiled, q, steer, current)
+            alpha, F_lat, F_z = out[0], out[1], out[3]
+        else:
+            w = model.wheels(q[None, :], steer[None, :])
+            F_z = np.broadcast_to(a.F_static, (1, model.n))
+            fo = model.forces(w, F_z, current[None, :], None, steer[None, :])
+            alpha, F_lat, F_z = fo["alpha"][0], fo["F_n"][0], F_z[0]
+        for i in range(model.n):
+            want = closed_form(float(alpha[i]), a.C_alpha[i], float(F_z[i]), 0.6)
+            assert F_lat[i] == pytest.approx(want, rel=1e-9, abs=1e-12), (s, i)
+            checked += abs(want) == pytest.approx(0.6 * F_z[i])  # some in full sliding
+    assert checked >= model.n  # the slide was reached
+
+
+def test_a_high_friction_brush_tyre_is_the_linear_tyre():
+    """As mu grows the brush force tends to -C alpha: a whole run approaches the thesis's linear law, its gap falling as 1/mu."""
+    lin = analytic_run(load_spec(MODELS / "concic3.toml"), None, 1.5)  # its steering steps at 0.5 s
+    gaps = []
+    for mu in (1.0, 10.0, 100.0, 1000.0):
+        tr = analytic_run(brushed("concic3", mu), None, 1.5)
+        gaps.append(
+            max(
+                float(np.max(np.abs(tr[c] - lin[c]))) / (1e-9 + float(np.max(np.abs(lin[c]))))
+                for c in ("v_mps", "r_radps", "front.F_lat_N")
+            )
+        )
+    assert all(b < 0.2 * a for a, b in zip(gaps, gaps[1:])), gaps  # x = C |alpha| / (3 mu F_z) falls as 1/mu
+    assert gaps[-1] < 1e-3, gaps
+
+
+def test_a_linear_tyre_file_is_the_thesis_law_bit_for_bit():
+    spec = load_spec(MODELS / "four_ds.toml")
+    assert all(u.tyre is None for u in spec.units)
+    assert np.all(Model(spec).arr.mu == 0.0)
+
+
+def test_the_derivation_refuses_a_brush_tyre_in_one_line():
+    from agv_mj.equations.derive import derive
+
+    with pytest.raises(EngineError, match="brush tyre") as e:
+        derive(brushed("concic3", 0.5))
+    assert "\n" not in str(e.value)
+
+
+def test_mujoco_side_forces_are_the_closed_form():
+    """MuJoCo's trace (the plugin's law, held bit for bit to the Python law by tests/test_plugin.py) on a floor slippery enough to slide."""
+    from helpers import mujoco_run
+
+    spec = brushed("concic3", 0.05)
+    tr = mujoco_run(spec, None, 1.0)
+    C = {u.name: u.cornering_stiffness_N_per_rad for u in spec.units if u.kind != "caster"}
+    slid = 0
+    for name, c in C.items():
+        for alpha, F, F_z in zip(tr[f"{name}.slip_rad"], tr[f"{name}.F_lat_N"], tr[f"{name}.F_z_N"]):
+            assert F == pytest.approx(closed_form(float(alpha), c, float(F_z), 0.05), rel=1e-9, abs=1e-12)
+            slid += abs(F) == pytest.approx(0.05 * F_z)
+    assert slid > 0
