@@ -109,3 +109,21 @@ def test_mujoco_side_forces_are_the_closed_form():
             assert F == pytest.approx(closed_form(float(alpha), c, float(F_z), 0.05), rel=1e-9, abs=1e-12)
             slid += abs(F) == pytest.approx(0.05 * F_z)
     assert slid > 0
+
+
+def test_a_tyre_on_a_coulomb_caster_is_refused_naming_it(tmp_path, capsys):
+    import tomllib
+
+    import tomli_w
+
+    from agv_mj.cli import main
+
+    doc = tomllib.loads((MODELS / "concic2.toml").read_text())
+    for u in doc["units"]:
+        u["tyre"] = {"model": "brush", "mu": 0.3}
+    f = tmp_path / "v.toml"
+    f.write_text(tomli_w.dumps(doc))
+    assert main(["simulate", str(f), "-o", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("tyre.model = 'brush': a caster with Coulomb side friction" in line for line in err)
+    assert not (tmp_path / "t.csv").exists()

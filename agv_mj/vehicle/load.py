@@ -60,6 +60,16 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
                     )
                 )
         points.append((i, u.position_m))
+        if u.tyre is not None and u.tyre.model != "linear" and u.kind == "caster" and u.side_friction.law != "cornering":
+            problems.append(
+                Problem(
+                    file,
+                    f"units[{i}].tyre.model",
+                    u.tyre.model,
+                    "a caster with Coulomb side friction has no cornering stiffness for a tyre law to shape; give it "
+                    "side_friction = { law = 'cornering', ... } or leave the tyre out",
+                )
+            )
         st = u.steering
         if st is not None and st.type == "A" and st.offset_m != 0 and u.position_m[1] == 0.0:
             problems.append(
