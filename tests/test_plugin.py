@@ -13,7 +13,7 @@ from mujoco import rollout
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
 from agv_mj.compare.case import load_case
-from agv_mj.formats.forces import BrushTyre
+from agv_mj.formats.forces import BrushTyre, MagicFormulaTyre
 from agv_mj.formats.options import ModelOptions, MujocoOptions
 from agv_mj.formats.signals import Signal
 from agv_mj.mujoco import plugin
@@ -33,11 +33,15 @@ CASES = [
     # Type B columns steered from 0.1 s: cambered wheels (rim contact, the couple about n), contact loads
     ("four_ds_type_b", MujocoOptions(base="free", load="contact"), ModelOptions(type_b="exact")),
     ("four_ds_brush", MujocoOptions(), ModelOptions()),  # brush tyres on a low-mu floor: the side forces partly saturated
+    ("concic3_magic", MujocoOptions(), ModelOptions()),  # Magic Formula tyres, its steering steps at 0.5 s
 ]
 
 
 def _spec(name):
     """A shipped model, or the Type B case's vehicle with its front pair steered 0.3 rad from 0.1 s."""
+    if name == "concic3_magic":
+        spec = load_spec(MODELS / "concic3.toml")
+        return replace(spec, units=tuple(replace(u, tyre=MagicFormulaTyre(mu=0.05)) for u in spec.units))
     if name == "four_ds_brush":
         spec = load_spec(MODELS / "four_ds.toml")
         return replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=0.05)) for u in spec.units))

@@ -91,7 +91,7 @@ def test_a_linear_tyre_file_is_the_thesis_law_bit_for_bit():
 def test_the_derivation_refuses_a_brush_tyre_in_one_line():
     from agv_mj.equations.derive import derive
 
-    with pytest.raises(EngineError, match="brush tyre") as e:
+    with pytest.raises(EngineError, match="friction-limited tyre") as e:
         derive(brushed("concic3", 0.5))
     assert "\n" not in str(e.value)
 
@@ -127,3 +127,72 @@ def test_a_tyre_on_a_coulomb_caster_is_refused_naming_it(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all("tyre.model = 'brush': a caster with Coulomb side friction" in line for line in err)
     assert not (tmp_path / "t.csv").exists()
+
+
+# ------------------------------------------------------------------ Magic Formula
+
+
+def magic(name, mu=0.8, C=1.35, E=-0.5):
+    from agv_mj.formats.forces import MagicFormulaTyre
+
+    spec = load_spec(MODELS / f"{name}.toml")
+    return replace(spec, units=tuple(replace(u, tyre=MagicFormulaTyre(mu=mu, shape_C=C, curvature_E=E)) for u in spec.units))
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled", "mujoco"])
+def test_magic_formula_against_commonroad(engine):
+    """The CommonRoad vehicle models' Pacejka lateral formula (a test-only twin, vehiclemodels 3.0.2) with this tyre's numbers:
+    p_dy1 = mu, p_cy1 = C, p_ey1 = E, p_ky1 = -C_alpha / F_z0 (its sign convention: F_y < 0 for alpha > 0), camber 0 (no shifts)."""
+    tm = pytest.importorskip("vehiclemodels.utils.tire_model")
+    from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+
+    spec = magic("four_ds")
+    model = Model(spec)
+    a = model.arr
+    p = parameters_vehicle2().tire
+    p.p_dy1, p.p_cy1, p.p_ey1, p.p_dy3 = 0.8, 1.35, -0.5, 0.0
+    samples = []
+    if engine == "mujoco":
+        from helpers import mujoco_run
+
+        spec = magic("concic3")  # its steering steps at 0.5 s
+        model = Model(spec)
+        a = model.arr
+        tr = mujoco_run(spec, None, 1.0)
+        for i, u in enumerate(spec.units):
+            samples += [
+                (i, float(al), float(F), float(z))
+                for al, F, z in zip(tr[f"{u.name}.slip_rad"], tr[f"{u.name}.F_lat_N"], tr[f"{u.name}.F_z_N"])
+            ]
+    else:
+        steer, current = np.zeros(model.n), np.zeros(model.n)
+        for s in SLIPS:
+            q = model.initial_state()
+            q[IU], q[IV] = 1.0, math.tan(s)
+            if engine == "compiled":
+                _, out = compiled.outputs(model.compiled, q, steer, current)
+                alpha, F_lat, F_z = out[0], out[1], out[3]
+            else:
+                w = model.wheels(q[None, :], steer[None, :])
+                F_z = np.broadcast_to(a.F_static, (1, model.n))
+                fo = model.forces(w, F_z, current[None, :], None, steer[None, :])
+                alpha, F_lat, F_z = fo["alpha"][0], fo["F_n"][0], F_z[0]
+            samples += [(i, float(alpha[i]), float(F_lat[i]), float(F_z[i])) for i in range(model.n)]
+    big = 0
+    for i, alpha, F, F_z in samples:
+        p.p_ky1 = -a.C_alpha[i] / a.F_static[i]
+        want = tm.formula_lateral(alpha, 0.0, F_z, p)[0]
+        assert F == pytest.approx(want, rel=1e-9, abs=1e-9 * F_z), (engine, i, alpha)
+        big += abs(alpha) > 0.05
+    assert engine == "mujoco" or big  # past the peak too
+
+
+def test_magic_formula_slope_is_the_cornering_stiffness():
+    """d F_y / d alpha at 0 is -B C D = -C_alpha F_z / F_z0: the thesis's tyre at the static load."""
+    spec = magic("four_ds")
+    from agv_mj.vehicle.wheel_law import lateral_force
+
+    a = Model(spec).arr
+    h = 1e-7
+    F = lateral_force(np.array([h, -h]), a.C_alpha[0], a.F_static[0], a.mu[0], a.mf_C[0], a.mf_E[0], a.F_static[0])
+    assert (F[0] - F[1]) / (2 * h) == pytest.approx(-a.C_alpha[0], rel=1e-6)

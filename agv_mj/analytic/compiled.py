@@ -48,7 +48,7 @@ class _Model(C.Structure):
         ],
         *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
         ("exact_b", _I),
-        *[(f, _D) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu")],
+        *[(f, _D) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu", "mf_C", "mf_E")],
     ]
 
 
@@ -183,7 +183,7 @@ class CompiledModel:
             P=d("P", P),
             M0=d("M0", a.M0),
             exact_b=i("exact_b", a.exact_b),
-            **{f: d(f, getattr(a, f)) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu")},
+            **{f: d(f, getattr(a, f)) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu", "mf_C", "mf_E")},
         )
         self._keep = keep
         self.nstate = model.nstate

@@ -113,7 +113,9 @@ class Model:
         a = self.arr
         eps, law = self.opt.v_eps_mps, self.opt.regularisation
         alpha = wheel_law.slip_angle(w["v_long"], w["v_lat"], eps, law)
-        F_n = wheel_law.lateral_force(alpha, a.C_alpha, F_z, a.mu) + wheel_law.coulomb_side_force(w["v_lat"], F_z, a.k_cn, eps, law)
+        F_n = wheel_law.lateral_force(alpha, a.C_alpha, F_z, a.mu, a.mf_C, a.mf_E, a.F_static) + wheel_law.coulomb_side_force(
+            w["v_lat"], F_z, a.k_cn, eps, law
+        )
         F_roll = wheel_law.rolling_force(w["v_long"], w["speed"], F_z, a.k1, a.k2, eps, law)
         omega = w["v_long"] / a.R
         if voltage is not None:  # NaN where the motor is driven by its current

@@ -59,7 +59,7 @@ def derive(vehicle, options=None) -> Derivation:
     if brush:  # a piecewise force law the thesis's procedure has no step for
         raise EngineError(
             f"{pv.spec.source}: the derivation is the thesis's, with its linear tyre; the units {', '.join(map(repr, brush))} have a "
-            "brush tyre (tyre.model = 'brush'): remove it to derive the equations"
+            f"friction-limited tyre (tyre.model = 'brush' or 'magic_formula'): remove it to derive the equations"
         )
     return _Deriver(pv).run()
 

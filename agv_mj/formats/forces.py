@@ -27,7 +27,22 @@ class BrushTyre:
     mu: float = decl(doc="Friction coefficient of the tyre on the floor (0.01 to 5).", ge=0.01, le=5.0)
 
 
-Tyre = register_tagged(Annotated[LinearTyre | BrushTyre, Tagged("model", "Side-force law of the tyre (its cornering stiffness's).")])
+@dataclass(frozen=True, kw_only=True)
+class MagicFormulaTyre:
+    """A Magic Formula side force (Pacejka, Tire and Vehicle Dynamics, 3rd ed., sec. 4.3.2, pure side slip; camber and shifts 0):
+    F_y = -mu F_z sin(C atan(B alpha - E (B alpha - atan(B alpha)))), the cornering stiffness C_alpha at the static load growing in
+    proportion to the load, B = C_alpha / (C mu F_z0) (docs/limits.md)."""
+
+    TAG: ClassVar[str] = "magic_formula"
+    model: ClassVar[str] = "magic_formula"
+    mu: float = decl(doc="D / F_z: the peak friction coefficient (0.01 to 5).", ge=0.01, le=5.0)
+    shape_C: float = decl(1.3, doc="C: the shape factor (1 to 2; about 1.3 for side force).", ge=1.0, le=2.0)
+    curvature_E: float = decl(-1.0, doc="E: the curvature factor (-10 to 1; below 1 so the curve has its peak).", ge=-10.0, lt=1.0)
+
+
+Tyre = register_tagged(
+    Annotated[LinearTyre | BrushTyre | MagicFormulaTyre, Tagged("model", "Side-force law of the tyre (its cornering stiffness's).")]
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,10 +72,10 @@ SideFriction = register_tagged(
 
 def tyre_note(units) -> str | None:
     """A line for the user where a unit has a brush tyre: what is friction-limited and what is not yet."""
-    brush = [u.name for u in units if u.tyre is not None and u.tyre.model == "brush"]
+    brush = [u.name for u in units if u.tyre is not None and u.tyre.model != "linear"]
     if not brush:
         return None
     return (
-        f"note: brush tyres on {', '.join(brush)}: their side forces are friction-limited, their traction and braking are not yet "
-        "(the analytic engine's wheels roll without slip, MuJoCo's slip law is stiff): docs/limits.md"
+        f"note: friction-limited tyres on {', '.join(brush)}: their side forces are friction-limited, their traction and braking "
+        "are not yet (the analytic engine's wheels roll without slip, MuJoCo's slip law is stiff): docs/limits.md"
     )

@@ -354,7 +354,7 @@ def add_wheel_law_plugin(mspec: mujoco.MjSpec, vehicle: PreparedVehicle, options
     mspec.activate_plugin(plugin.PLUGIN_NAME)
     p = mspec.add_plugin(name=LAW_INSTANCE, plugin_name=plugin.PLUGIN_NAME, active=True)
     p.config = {
-        **{k: " ".join(repr(float(x)) for x in params[k]) for k in ("cornering", "k_cn", "mu", "k1", "k2", "fz")},
+        **{k: " ".join(repr(float(x)) for x in params[k]) for k in ("cornering", "k_cn", "mu", "mf_c", "mf_e", "k1", "k2", "fz")},
         "tau_slip": repr(float(tau_slip(options))),
         "load": options.load,
         "v_eps": repr(float(model.v_eps_mps)),

@@ -142,7 +142,9 @@ class LawConstants:
     R: np.ndarray  # wheel radius [m], the collision sphere's
     C_alpha: np.ndarray
     k_cn: np.ndarray
-    mu: np.ndarray  # the brush tyre's friction coefficient, 0: linear
+    mu: np.ndarray  # the friction-limited tyre's coefficient, 0: linear
+    mf_C: np.ndarray  # Magic Formula shape, 0: brush
+    mf_E: np.ndarray
     k1: np.ndarray
     k2: np.ndarray
     F_static: np.ndarray
@@ -164,6 +166,8 @@ class LawConstants:
             C_alpha=p["cornering"],
             k_cn=p["k_cn"],
             mu=p["mu"],
+            mf_C=p["mf_c"],
+            mf_E=p["mf_e"],
             k1=p["k1"],
             k2=p["k2"],
             F_static=p["fz"],
@@ -225,7 +229,8 @@ class WheelLaw:
         self.unit_of_geom = {int(g): i for i, g in enumerate(self.geom)}
         self.chains = [dof_chain(model, int(b)) for b in self.wheel_body]
         self.spin_damping = np.array([model.dof_damping[ch[0]] for ch in self.chains])
-        self.C_alpha, self.k_cn, self.mu, self.k1, self.k2 = c.C_alpha, c.k_cn, c.mu, c.k1, c.k2
+        self.C_alpha, self.k_cn, self.k1, self.k2 = c.C_alpha, c.k_cn, c.k1, c.k2
+        self.tyre = (c.mu, c.mf_C, c.mf_E, c.F_static)
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
 
@@ -263,7 +268,7 @@ class WheelLaw:
         eps, law = self.v_eps, self.law
         F_z = self.F_z
         alpha = wheel_law.slip_angle(k["v_long"], k["v_lat"], eps, law)
-        F_lat = wheel_law.lateral_force(alpha, self.C_alpha, F_z, self.mu) + wheel_law.coulomb_side_force(
+        F_lat = wheel_law.lateral_force(alpha, self.C_alpha, F_z, *self.tyre) + wheel_law.coulomb_side_force(
             k["v_lat"], F_z, self.k_cn, eps, law
         )
         F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps, law)

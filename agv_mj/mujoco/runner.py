@@ -200,7 +200,9 @@ def trace_from_sensors(
     v_long, v_lat = hx * vPx + hy * vPy, -hy * vPx + hx * vPy
     law, eps = c.law, c.v_eps
     alpha = wheel_law.slip_angle(v_long, v_lat, eps, law)
-    F_lat = wheel_law.lateral_force(alpha, c.C_alpha, F_z, c.mu) + wheel_law.coulomb_side_force(v_lat, F_z, c.k_cn, eps, law)
+    F_lat = wheel_law.lateral_force(alpha, c.C_alpha, F_z, c.mu, c.mf_C, c.mf_E, c.F_static) + wheel_law.coulomb_side_force(
+        v_lat, F_z, c.k_cn, eps, law
+    )
     heading = np.arctan2(hy, hx) - yaw[:, None]
     per = {
         "slip_rad": alpha,

@@ -323,7 +323,7 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     const double v_long = c * vx + s * vy, v_lat = -s * vx + c * vy;
     const double speed = sqrt(vx * vx + vy * vy);
     const double alpha = agv_slip_angle(v_long, v_lat, eps, law);
-    const double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], m->mu[i], eps, law);
+    const double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], m->mu[i], m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
     const double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
     const double omega = v_long / m->R[i];
     double current = current_in[i];

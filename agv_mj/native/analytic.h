@@ -41,7 +41,7 @@ typedef struct {
   const int* exact_b;                    // Type B read exactly: the offset b_arm swings about the column's foot b_foot ahead of A
   const double *b_foot, *b_arm, *b_rim;  // b_rim = R sin(lambda): the cambered rim's contact point inwards of B
   const double *b_cam, *b_cam2;          // I_B sin(lambda) / R and I_B sin^2(lambda): the cambered axle's spin-yaw coupling
-  const double* mu;                      // the brush tyre's friction coefficient, 0: the linear law
+  const double *mu, *mf_C, *mf_E;        // friction-limited tyre: mu (0: the linear law); Magic Formula C (0: brush) and E
 } agv_model;
 
 // An input signal (agv_mj/formats/signals.py): p holds the shape's numbers.

@@ -44,6 +44,8 @@
 static const char kCornering[] = "cornering";
 static const char kKcn[] = "k_cn";
 static const char kMu[] = "mu";
+static const char kMfC[] = "mf_c";
+static const char kMfE[] = "mf_e";
 static const char kK1[] = "k1";
 static const char kK2[] = "k2";
 static const char kTauSlip[] = "tau_slip";
@@ -52,7 +54,7 @@ static const char kLoad[] = "load";
 static const char kVeps[] = "v_eps";
 static const char kLaw[] = "regularisation";
 
-static const char* const kAttributes[] = {kCornering, kKcn, kMu, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw};
+static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
 // One wheel of an instance.
@@ -61,7 +63,8 @@ typedef struct {
   int chain_begin, chain_len;    // its dofs (it, its ancestors) in Config.chain
   mjtNum radius, c_slip;         // from the model
   mjtNum spin_damping;           // the spin joint's damping (motor viscous, back-EMF), from the model
-  mjtNum cornering, k_cn, mu, k1, k2, fz;  // from the attributes (mu: the brush tyre's friction, 0: linear)
+  mjtNum cornering, k_cn, k1, k2, fz;  // from the attributes
+  mjtNum mu, mf_C, mf_E;               // the friction-limited tyre (optional attributes): mu 0 linear, mf_c 0 brush
 } Wheel;
 
 // Configuration of one instance, parsed once per model.
@@ -272,9 +275,13 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
   if (!find_wheels(m, instance, c, msg)) return 0;
   if (!read_wheel_numbers(m, instance, kCornering, 0, c, offsetof(Wheel, cornering), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kKcn, 0, c, offsetof(Wheel, k_cn), msg)) return 0;
-  // mu is optional (models written before the brush tyre): absent, every tyre is linear.
-  const char* mu = mj_getPluginConfig(m, instance, kMu);
-  if (mu && mu[0] && !read_wheel_numbers(m, instance, kMu, 0, c, offsetof(Wheel, mu), msg)) return 0;
+  // The tyre's are optional (models written before them): absent, every tyre is linear (mu 0) or brush (mf_c 0).
+  const char* const tyre[] = {kMu, kMfC, kMfE};
+  const size_t at[] = {offsetof(Wheel, mu), offsetof(Wheel, mf_C), offsetof(Wheel, mf_E)};
+  for (int k = 0; k < 3; k++) {
+    const char* v = mj_getPluginConfig(m, instance, tyre[k]);
+    if (v && v[0] && !read_wheel_numbers(m, instance, tyre[k], k == 2 ? -INFINITY : 0, c, at[k], msg)) return 0;
+  }
   if (!read_wheel_numbers(m, instance, kK1, 0, c, offsetof(Wheel, k1), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kK2, 0, c, offsetof(Wheel, k2), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kFz, 0, c, offsetof(Wheel, fz), msg)) return 0;
@@ -417,7 +424,7 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     // The shared side-force law; a wheel without cornering stiffness (a Coulomb caster) skips
     // its slip angle, whose term is then 0 (the same force, up to the sign of a zero).
     const mjtNum alpha = wh->cornering != 0 ? agv_slip_angle(v_long, v_lat, eps, c->law) : 0.0;
-    const mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, wh->mu, eps, c->law);
+    const mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, wh->mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
     const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
     const mjtNum F_slip = -wh->c_slip * v_slip;
     mjtNum force[3], torque[3];

@@ -37,8 +37,14 @@ static inline double agv_slip_angle(double v_long, double v_lat, double eps, int
 
 // The tyre's side force: -C alpha (mu = 0, the thesis's), else the brush model's in the slip angle (vehicle/wheel_law.py
 // lateral_force): with x = C |alpha| / (3 mu F_z): -C alpha (1 - x + x^2 / 3) for x < 1, -mu F_z sgn(alpha) beyond.
-static inline double agv_tyre_force(double alpha, double cornering, double fz, double mu) {
+// Magic Formula where mf_C > 0: -mu F_z sin(C atan(B alpha - E (B alpha - atan(B alpha)))), B = C_alpha / (C mu F_z0).
+static inline double agv_tyre_force(double alpha, double cornering, double fz, double mu, double mf_C, double mf_E, double fz0) {
   if (!(mu > 0.0)) return -cornering * alpha;
+  if (mf_C > 0.0) {
+    if (!(fz0 > 0.0)) return 0.0;  // no static load: no stiffness to scale (docs/limits.md)
+    const double Ba = cornering / (mf_C * mu * fz0) * alpha;
+    return -mu * (fz > 0.0 ? fz : 0.0) * sin(mf_C * atan(Ba - mf_E * (Ba - atan(Ba))));
+  }
   const double sigma = alpha, cap = mu * fz;
   if (!(cap > 0.0)) return 0.0;
   const double x = cornering * fabs(sigma) / (3.0 * cap);
@@ -47,8 +53,9 @@ static inline double agv_tyre_force(double alpha, double cornering, double fz, d
 }
 
 // Lateral force: the tyre's plus Coulomb side friction -k_cn F_z sat(v_lat).
-static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double mu, double eps, int law) {
-  return agv_tyre_force(alpha, cornering, fz, mu) + -k_cn * fz * agv_sat(v_lat, eps, law);
+static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double mu, double mf_C, double mf_E,
+                                        double fz0, double eps, int law) {
+  return agv_tyre_force(alpha, cornering, fz, mu, mf_C, mf_E, fz0) + -k_cn * fz * agv_sat(v_lat, eps, law);
 }
 
 // Rolling resistance -k1 (1 + k2 |v|) F_z sat(v_long).

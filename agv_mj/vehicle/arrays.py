@@ -98,6 +98,9 @@ class VehicleArrays:
                 self.k_cn[i] = u.side_friction.k_cn
         # Friction-limited side force (brush): mu > 0; 0 is the thesis's linear law.
         self.mu = f(lambda u: u.tyre.mu if u.tyre is not None else 0.0)
+        # Magic Formula: its shape C (0: not one) and curvature E.
+        self.mf_C = f(lambda u: u.tyre.shape_C if u.tyre is not None and u.tyre.model == "magic_formula" else 0.0)
+        self.mf_E = f(lambda u: u.tyre.curvature_E if u.tyre is not None and u.tyre.model == "magic_formula" else 0.0)
         self.k1 = f(lambda u: u.rolling_resistance.k1)
         self.k2 = f(lambda u: u.rolling_resistance.k2_s_per_m)
         mot = lambda g: f(lambda u: g(u.motor) if u.motor else 0.0)  # noqa: E731

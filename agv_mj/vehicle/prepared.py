@@ -81,7 +81,16 @@ class PreparedVehicle:
         loads.
         """
         a = self.arrays
-        return {"cornering": a.C_alpha, "k_cn": a.k_cn, "mu": a.mu, "k1": a.k1, "k2": a.k2, "fz": a.F_static}
+        return {
+            "cornering": a.C_alpha,
+            "k_cn": a.k_cn,
+            "mu": a.mu,
+            "mf_c": a.mf_C,
+            "mf_e": a.mf_E,
+            "k1": a.k1,
+            "k2": a.k2,
+            "fz": a.F_static,
+        }
 
     @cached_property
     def stiffest_rate(self) -> float:

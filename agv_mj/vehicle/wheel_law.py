@@ -53,7 +53,7 @@ def slip_angle(v_long, v_lat, eps, law: str = "compact"):
     return np.arctan(v_lat / soft_abs(v_long, eps, law))
 
 
-def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None):
+def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None, mf_C=None, mf_E=None, F_z0=None):
     """Cornering force [N]: ``-C_alpha * alpha`` (thesis eq. 4.12) where ``mu`` is 0 (or not given), else the brush model's.
 
     Brush (Pacejka, *Tire and Vehicle Dynamics*, 3rd ed., sec. 3.2.2, parabolic pressure) in the slip angle, with
@@ -61,6 +61,9 @@ def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None):
     ``-mu F_z sgn(alpha)`` beyond. Slope ``C_alpha`` at 0, and exactly the thesis's law as ``mu`` grows. Pacejka writes it in
     ``tan(alpha)``: below the slide (``alpha < 3 mu F_z / C_alpha``) the two differ by O(alpha^2) relative (0.2 % at 0.07 rad),
     in it not at all (docs/limits.md). A wheel without load carries no brush force.
+
+    Magic Formula where ``mf_C > 0`` (Pacejka sec. 4.3.2, pure side slip): ``-mu F_z sin(C atan(B alpha - E (B alpha -
+    atan(B alpha))))`` with ``B = C_alpha / (C mu F_z0)``, ``F_z0`` the static load (the slope is ``C_alpha F_z / F_z0``).
     """
     linear = -cornering_stiffness * alpha
     if mu is None or not np.any(mu):
@@ -70,7 +73,15 @@ def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         x = np.where(cap > 0, cornering_stiffness * np.abs(sigma) / (3.0 * cap), np.inf)
         brush = np.where(x < 1.0, -cornering_stiffness * sigma * (1.0 - x + x * x / 3.0), -np.copysign(np.where(cap > 0, cap, 0.0), sigma))
-    return np.where(mu > 0, brush, linear)
+    out = np.where(mu > 0, brush, linear)
+    if mf_C is None or not np.any(mf_C):
+        return out
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = (mf_C > 0) & (F_z0 > 0)  # a wheel without static load has no stiffness to scale: no force
+        B = np.where(ok, cornering_stiffness / (np.where(ok, mf_C * mu * F_z0, 1.0)), 0.0)
+        Ba = B * alpha
+        mf = np.where(ok, -mu * np.maximum(F_z, 0.0) * np.sin(mf_C * np.arctan(Ba - mf_E * (Ba - np.arctan(Ba)))), 0.0)
+    return np.where(mf_C > 0, mf, out)
 
 
 def coulomb_side_force(v_lat, F_z, k_cn, eps, law: str = "compact"):
