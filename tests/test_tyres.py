@@ -41,29 +41,43 @@ def brushed(name, mu):
 SLIPS = [0.0, 1e-6, 0.004, -0.02, 0.045, 0.08, -0.3]
 
 
-@pytest.mark.parametrize("engine", ["numpy", "compiled"])
-def test_side_force_is_the_closed_form(engine):
-    spec = brushed("four_ds", 0.6)
+def side_forces(spec, engine: str) -> list[tuple[int, float, float, float]]:
+    """``(unit, slip angle, side force, load)`` samples of an engine: at fixed states of pure translation through :data:`SLIPS`
+    (numpy, compiled), or at every sample of a 1 s MuJoCo run (the spec's inputs)."""
     model = Model(spec)
-    a = model.arr
+    if engine == "mujoco":
+        from helpers import mujoco_run
+
+        tr = mujoco_run(spec, None, 1.0)
+        cols = [(tr[f"{u.name}.slip_rad"], tr[f"{u.name}.F_lat_N"], tr[f"{u.name}.F_z_N"]) for u in spec.units]
+        return [(i, float(al), float(F), float(z)) for i, c in enumerate(cols) for al, F, z in zip(*c)]
     steer, current = np.zeros(model.n), np.zeros(model.n)
-    checked = 0
+    out = []
     for s in SLIPS:
         q = model.initial_state()
         q[IU], q[IV] = 1.0, math.tan(s)  # pure translation: every wheel slips by about s
         if engine == "compiled":
-            _, out = compiled.outputs(model.compiled, q, steer, current)
-            alpha, F_lat, F_z = out[0], out[1], out[3]
+            _, o = compiled.outputs(model.compiled, q, steer, current)
+            alpha, F_lat, F_z = o[0], o[1], o[3]
         else:
             w = model.wheels(q[None, :], steer[None, :])
-            F_z = np.broadcast_to(a.F_static, (1, model.n))
+            F_z = np.broadcast_to(model.arr.F_static, (1, model.n))
             fo = model.forces(w, F_z, current[None, :], None, steer[None, :])
             alpha, F_lat, F_z = fo["alpha"][0], fo["F_n"][0], F_z[0]
-        for i in range(model.n):
-            want = closed_form(float(alpha[i]), a.C_alpha[i], float(F_z[i]), 0.6)
-            assert F_lat[i] == pytest.approx(want, rel=1e-9, abs=1e-12), (s, i)
-            checked += abs(want) == pytest.approx(0.6 * F_z[i])  # some in full sliding
-    assert checked >= model.n  # the slide was reached
+        out += [(i, float(alpha[i]), float(F_lat[i]), float(F_z[i])) for i in range(model.n)]
+    return out
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_side_force_is_the_closed_form(engine):
+    spec = brushed("four_ds", 0.6)
+    a = Model(spec).arr
+    checked = 0
+    for i, alpha, F, F_z in side_forces(spec, engine):
+        want = closed_form(alpha, a.C_alpha[i], F_z, 0.6)
+        assert F == pytest.approx(want, rel=1e-9, abs=1e-12), (alpha, i)
+        checked += abs(want) == pytest.approx(0.6 * F_z)  # some in full sliding
+    assert checked >= len(spec.units)  # the slide was reached
 
 
 def test_a_high_friction_brush_tyre_is_the_linear_tyre():
@@ -146,38 +160,11 @@ def test_magic_formula_against_commonroad(engine):
     tm = pytest.importorskip("vehiclemodels.utils.tire_model")
     from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
 
-    spec = magic("four_ds")
-    model = Model(spec)
-    a = model.arr
+    spec = magic("concic3" if engine == "mujoco" else "four_ds")  # concic3's steering steps at 0.5 s
+    a = Model(spec).arr
     p = parameters_vehicle2().tire
     p.p_dy1, p.p_cy1, p.p_ey1, p.p_dy3 = 0.8, 1.35, -0.5, 0.0
-    samples = []
-    if engine == "mujoco":
-        from helpers import mujoco_run
-
-        spec = magic("concic3")  # its steering steps at 0.5 s
-        model = Model(spec)
-        a = model.arr
-        tr = mujoco_run(spec, None, 1.0)
-        for i, u in enumerate(spec.units):
-            samples += [
-                (i, float(al), float(F), float(z))
-                for al, F, z in zip(tr[f"{u.name}.slip_rad"], tr[f"{u.name}.F_lat_N"], tr[f"{u.name}.F_z_N"])
-            ]
-    else:
-        steer, current = np.zeros(model.n), np.zeros(model.n)
-        for s in SLIPS:
-            q = model.initial_state()
-            q[IU], q[IV] = 1.0, math.tan(s)
-            if engine == "compiled":
-                _, out = compiled.outputs(model.compiled, q, steer, current)
-                alpha, F_lat, F_z = out[0], out[1], out[3]
-            else:
-                w = model.wheels(q[None, :], steer[None, :])
-                F_z = np.broadcast_to(a.F_static, (1, model.n))
-                fo = model.forces(w, F_z, current[None, :], None, steer[None, :])
-                alpha, F_lat, F_z = fo["alpha"][0], fo["F_n"][0], F_z[0]
-            samples += [(i, float(alpha[i]), float(F_lat[i]), float(F_z[i])) for i in range(model.n)]
+    samples = side_forces(spec, engine)
     big = 0
     for i, alpha, F, F_z in samples:
         p.p_ky1 = -a.C_alpha[i] / a.F_static[i]
