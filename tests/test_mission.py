@@ -92,3 +92,28 @@ def test_track_json_reports_the_mission(tmp_path, capsys):
     for e in ("analytic", "mujoco"):
         m = d["engines"][e]["mission"]
         assert m["mechanical_drawn_J"] > 0 and set(m["motors"]) == {"left", "right"} and m["friction_use"] is None
+
+
+def test_friction_use_of_a_brush_tyred_run_is_the_numpy_laws():
+    """The largest friction use per wheel, recomputed here with the numpy reference's law at the run's states and held inputs."""
+    from dataclasses import replace
+
+    from agv_mj.analytic.model import Model
+    from agv_mj.control.mission import mission_figures
+    from agv_mj.formats.forces import BrushTyre
+
+    spec = load_spec(resolve("concic3", "models"))
+    spec = replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=0.3)) for u in spec.units))
+    run = track(spec, reference_of(load_path(resolve("lane_change", "paths")), 0.5), "analytic")
+    fig = mission_figures(run, spec)["friction_use"]
+    model = Model(spec)
+    for i, u in enumerate(spec.units):
+        use = 0.0
+        for k in range(len(run.time_s)):
+            steer, current = (run.steer[k - 1], run.current[k - 1]) if k else (np.zeros(model.n), np.zeros(model.n))
+            _, _, fo, F_z = model.evaluate(run.states[k : k + 1], steer[None, :], current[None, :])
+            use = max(use, float(np.hypot(fo["F_n"][0, i], fo["F_ground_long"][0, i]) / (0.3 * F_z[0, i])))
+        assert fig[u.name]["max_friction_use"] == pytest.approx(use, rel=1e-9), u.name
+    assert 0 < max(f["max_friction_use"] for f in fig.values()) < 1  # a lane change at 0.5 m/s asks a fraction of mu = 0.3
+    linear = track(load_spec(resolve("concic3", "models")), reference_of(load_path(resolve("straight", "paths")), 0.5), "analytic")
+    assert mission_figures(linear, load_spec(resolve("concic3", "models")))["friction_use"] is None

@@ -16,8 +16,10 @@ its start) and the vehicle's motor data. Per driven motor:
 
 Per steered unit the peak steering rate (the commanded angle's change per
 period) against the steering motor's no-load speed; per wheel the smallest and
-largest normal load. ``friction_use`` needs a friction-limited tyre (none yet:
-``null``). Every figure's name carries its unit.
+largest normal load; per wheel with a friction-limited tyre (``tyre.mu``) the
+largest friction use ``sqrt(F_lat^2 + F_long^2) / (mu F_z)`` of an analytic run
+(``null`` without such a tyre, and on MuJoCo, whose closed loop does not record
+its law's forces). Every figure's name carries its unit.
 """
 
 from __future__ import annotations
@@ -86,5 +88,21 @@ def mission_figures(run, spec) -> dict:
         "motors": motors,
         "steering": steering,
         "wheel_loads": loads,
-        "friction_use": None,  # needs a friction-limited tyre model
+        "friction_use": _friction_use(run, spec),
     }
+
+
+def _friction_use(run, spec) -> dict | None:
+    """Per wheel with a friction-limited tyre, ``max sqrt(F_lat^2 + F_long^2) / (mu F_z)`` over the run (a lifted wheel: its force over 0
+    load is not counted)."""
+    if run.ground_forces is None:
+        return None
+    out = {}
+    for i, u in enumerate(spec.units):
+        if u.tyre is None or u.tyre.mu == 0:
+            continue
+        F = np.hypot(run.ground_forces[:, 0, i], run.ground_forces[:, 1, i])
+        cap = u.tyre.mu * run.F_z[:, i]
+        use = np.where(cap > 0, F / np.where(cap > 0, cap, 1.0), 0.0)
+        out[u.name] = {"max_friction_use": float(np.max(use)) if len(use) else 0.0}
+    return out

@@ -12,11 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from agv_mj import engines
+from agv_mj.analytic import compiled
 from agv_mj.analytic.model import ITH
 from agv_mj.analytic.run import model_of
 from agv_mj.control import native
 from agv_mj.control.reference import Reference
 from agv_mj.control.tracker import Gains, Tracker, wrap
+from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.vehicle.prepared import prepare
@@ -41,6 +43,7 @@ class TrackRun:
     omega: np.ndarray  # (k, n) measured wheel spins
     qpos: np.ndarray | None = None  # (k, nq) MuJoCo's configuration (its runs only)
     F_z: np.ndarray | None = None  # (k, n) the normal loads the engine's law used
+    ground_forces: np.ndarray | None = None  # (k, 2, n) the law's F_lat, F_long [N]: analytic runs with friction-limited tyres
 
     def metrics(self) -> dict:
         e = self.cross_track_m
@@ -106,10 +109,12 @@ def track(
     k_end = int(round((reference.duration_s + SETTLE_S) / T))
     t = np.arange(k_end + 1) * T
     run = native.loop_for(plant) if loop == "compiled" else None
-    if run is not None:
+    if run is None:
+        out = _python_loop(plant, ctl, reference, engine, t, diverged_m)
+    else:
         rec = run(plant, ctl, reference, t, window_m=WINDOW_M, diverged_m=diverged_m)
         sl = slice(0, rec.struct.last + 1)
-        return TrackRun(
+        out = TrackRun(
             engine=engine,
             time_s=t[sl],
             point_xy=rec.P[sl],
@@ -123,7 +128,21 @@ def track(
             qpos=None if rec.QP is None else rec.QP[sl],
             F_z=rec.Z[sl],
         )
-    return _python_loop(plant, ctl, reference, engine, t, diverged_m)
+    if isinstance(plant, AnalyticPlant) and np.any(ctl.model.arr.mu > 0):
+        out.ground_forces = ground_forces(ctl.model, out)
+    return out
+
+
+def ground_forces(model, run: TrackRun) -> np.ndarray:
+    """The law's side and longitudinal ground forces ``(k, 2, n)`` at each sample of an analytic run, under the inputs held into it
+    (sample k's are those commanded at k - 1; none at the start)."""
+    out = np.zeros((len(run.time_s), 2, model.n))
+    zero = np.zeros(model.n)
+    for k, q in enumerate(run.states):
+        steer, current = (run.steer[k - 1], run.current[k - 1]) if k else (zero, zero)
+        _, o = compiled.outputs(model.compiled, q, steer, current)
+        out[k] = o[1], o[2]
+    return out
 
 
 def _python_loop(plant, ctl: Tracker, reference: Reference, engine: str, t: np.ndarray, diverged_m: float) -> TrackRun:

@@ -26,6 +26,7 @@ TRACK_METRICS = (
     "duration_s",
     "mechanical_drawn_J",
     "mechanical_drawn_per_metre_J_per_m",
+    "max_friction_use",  # over the wheels with a friction-limited tyre (null: none, or MuJoCo)
 )
 
 
@@ -37,6 +38,8 @@ def _metrics(run, spec) -> dict:
     out["mechanical_drawn_J"] = f["mechanical_drawn_J"]
     per_m = f["mechanical_drawn_per_metre_J_per_m"]
     out["mechanical_drawn_per_metre_J_per_m"] = math.nan if per_m is None else per_m
+    use = f["friction_use"]
+    out["max_friction_use"] = max((w["max_friction_use"] for w in use.values()), default=None) if use else None  # null: none
     return out
 
 
