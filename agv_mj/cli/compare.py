@@ -39,8 +39,9 @@ def run(args) -> int:
     case = load_case(args.case)
     from agv_mj.formats.forces import tyre_note
 
-    if tyre_note(case.spec.units):
-        print(tyre_note(case.spec.units), file=sys.stderr)
+    note = tyre_note(case.spec.units)
+    if note:
+        print(note, file=sys.stderr)
     result = compare(case)
     print(format_report(result))
     if args.save:

@@ -47,8 +47,9 @@ def run(args) -> int:
     spec = vehicle.spec
     from agv_mj.formats.forces import tyre_note
 
-    if tyre_note(spec.units):
-        print(tyre_note(spec.units), file=sys.stderr)
+    note = tyre_note(spec.units)
+    if note:
+        print(note, file=sys.stderr)
     path = load_path(args.path)
     ref = reference_of(path, args.speed)
     engines = NAMES if args.engine == "both" else (args.engine,)

@@ -34,7 +34,7 @@ from agv_mj.errors import EngineError
 TRACK_LIBRARY = "libagv_mj_track.so"
 ENV_VAR = "AGV_MJ_TRACK"
 RCOND_RIGID = 1e-6  # Tracker.rigid_part's pinv
-DONE, DIVERGED, WARNING = 0, 10, 11
+WARNING = 11  # AGV_TRACK_WARNING (control.h): MuJoCo raised one of the warnings that stop a run
 _IK = {"none": 0, "fixed": 1, "heading": 2, "offset": 3}
 _WC = {"at": 0, "caster": 1, "A": 2, "B": 3}
 
@@ -102,15 +102,14 @@ class _Keep:
 
 def _unit_kinematics(unit) -> tuple[int, int, float, float, float]:
     """``(ik kind, wheel-centre kind, D, cos(lambda), d)`` of a unit, as :func:`agv_mj.vehicle.kinematics.inverse_kinematics` reads it."""
-    wc = "caster" if unit.kind == "caster" else ("at" if not unit.steered else unit.steering.type)
     if unit.kind == "caster":
-        return _IK["none"], _WC[wc], 0.0, 1.0, unit.offset_m
+        return _IK["none"], _WC["caster"], 0.0, 1.0, unit.offset_m
     if not unit.steered:
         return _IK["fixed"], _WC["at"], 0.0, 1.0, unit.offset_m
     st = unit.steering
     lam = st.inclination_rad if st.type == "B" else 0.0
     kind = "heading" if st.type == "A" or st.effective_offset_m == 0.0 else "offset"
-    return _IK[kind], _WC[wc], float(st.effective_offset_m), float(np.cos(lam)), unit.offset_m
+    return _IK[kind], _WC[st.type], float(st.effective_offset_m), float(np.cos(lam)), unit.offset_m
 
 
 def tracker_struct(ctl: Tracker, keep: _Keep) -> _Tracker:
@@ -212,7 +211,7 @@ def run_analytic(plant, ctl: Tracker, reference, t: np.ndarray, *, window_m: flo
     rec = Records(len(t), ctl.model.nstate, ctl.model.n, None)
     q0 = _d(plant.model.initial_state())
     rc = _analytic_lib().agv_track_analytic(plant.cm.ref(), C.byref(tk), C.byref(rf), C.byref(opts), _ptr(q0), C.byref(rec.struct))
-    _raise(rc, rec, t, ctl.dt)
+    _raise(rc, rec, ctl.dt)
     return rec
 
 
@@ -303,11 +302,11 @@ def run_mujoco(plant, ctl: Tracker, reference, t: np.ndarray, *, window_m: float
             f"MuJoCo stopped the run before t = {t_end:.4g} s: {what} (warning {w.name}, {rec.struct.warning_number} times, "
             f"index {rec.struct.warning_info}); {fix}"
         )
-    _raise(rc, rec, t, ctl.dt)
+    _raise(rc, rec, ctl.dt)
     return rec
 
 
-def _raise(rc: int, rec: Records, t: np.ndarray, T: float) -> None:
+def _raise(rc: int, rec: Records, T: float) -> None:
     if rc == compiled.NONFINITE:
         raise EngineError(f"the state became non-finite at t = {(rec.struct.last + 1) * T:.4g} s")
     if rc == compiled.SINGULAR:

@@ -275,7 +275,7 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
   if (!find_wheels(m, instance, c, msg)) return 0;
   if (!read_wheel_numbers(m, instance, kCornering, 0, c, offsetof(Wheel, cornering), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kKcn, 0, c, offsetof(Wheel, k_cn), msg)) return 0;
-  // The tyre's are optional (models written before them): absent, every tyre is linear (mu 0) or brush (mf_c 0).
+  // The tyre attributes are optional (models written before them): absent, every tyre is linear (mu 0) or brush (mf_c 0).
   const char* const tyre[] = {kMu, kMfC, kMfE};
   const size_t at[] = {offsetof(Wheel, mu), offsetof(Wheel, mf_C), offsetof(Wheel, mf_E)};
   for (int k = 0; k < 3; k++) {
