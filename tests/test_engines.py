@@ -198,6 +198,7 @@ def test_default_runs_are_bitwise_those_of_main_be9b802(name):
         assert _digest(tr) == ref[f"model_{name}/{e}"], f"{name} on {e}: the trace changed"
 
 
+@pytest.mark.xdist_group("compare")  # the cached runs of the shipped cases (agv_mj.compare.docs), on the worker that has them
 def test_parity_runs_are_bitwise_those_of_main_be9b802():
     """The shipped cases' traces (analytic, MuJoCo at h, h/2, h/4, variants), as docs/compare.md runs them, against main's digests."""
     from agv_mj.compare import docs
