@@ -133,7 +133,7 @@ def _roundtrip(name):
         return compiled.rhs(cm, q, steer, i)
 
     q = model.initial_state()
-    dt, t, worst = 1e-3, 0.0, 0.0
+    dt, t, worst = 2e-3, 0.0, 0.0
     while t < T - 1e-12:
         k1 = f(t, q)
         k2 = f(t + dt / 2, q + dt / 2 * k1)
@@ -149,7 +149,7 @@ def _roundtrip(name):
 @pytest.mark.parametrize("name", ["concic2", "concic3", "four_ds", "pr2", "six_wheel_agv", "turtlebot3_burger"])
 def test_inverse_then_forward_dynamics_reproduces_the_motion(name):
     inv, worst = _roundtrip(name)
-    assert worst < 1e-8, (inv.outputs, worst)  # RK4 at 1 ms on a 2 s motion of 0.1 m/s
+    assert worst < 1e-8, (inv.outputs, worst)  # RK4 at 2 ms on a 2 s motion of 0.1 m/s
 
 
 def test_four_ds_least_norm_split_by_hand():

@@ -83,9 +83,10 @@ def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     """The whole run in mujoco.rollout chunks gives the trace of the per-step loop bit for bit, and so does the Python law."""
     spec = _spec(name)
     sim = Simulator(prepare(spec, model), options=opts)
-    fast = sim.run(spec.inputs, 1.5)
-    ref = sim.run(spec.inputs, 1.5, reference=True)
-    py = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, 1.5)
+    duration = 1.1  # past every case's steering steps (0.1, 0.5 and 1.0 s): chunks end there and every 2000 steps
+    fast = sim.run(spec.inputs, duration)
+    ref = sim.run(spec.inputs, duration, reference=True)
+    py = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, duration)
     for col in ref.names:
         assert np.array_equal(fast[col], ref[col]), col
         assert np.array_equal(py[col], ref[col]), col

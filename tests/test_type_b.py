@@ -152,9 +152,9 @@ def test_exact_reading_numpy_and_compiled_agree():
 
     v = _vehicle_b(ModelOptions(type_b="exact"))
     sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": Signal.step(0.4, time_s=0.1)})
-    a = simulate(v, sched, duration_s=0.4, options=AnalyticOptions(engine="numpy"))
-    b = simulate(v, sched, duration_s=0.4)
-    planar = simulate(_vehicle_b(ModelOptions()), sched, duration_s=0.4)
+    a = simulate(v, sched, duration_s=0.25, options=AnalyticOptions(engine="numpy"))  # 0.15 s past the step
+    b = simulate(v, sched, duration_s=0.25)
+    planar = simulate(_vehicle_b(ModelOptions()), sched, duration_s=0.25)
     for col in a.names:
         scale = max(float(np.max(np.abs(a[col]))), 1e-300)
         assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col
