@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import compiled, point
 from agv_mj.analytic.integrate import InputArrays
 from agv_mj.analytic.model import Model
 from agv_mj.analytic.run import simulate, simulate_batch
@@ -63,9 +63,9 @@ def test_rhs_and_outputs_at_random_states(path, options):
         cm = compiled.CompiledModel(model)
         for q, steer, current in random_states(model, rng):
             ref = model.rhs(q[None], steer[None], current[None])[0]
-            assert close(ref, compiled.rhs(cm, q, steer, current)), (dof, q)
+            assert close(ref, point.rhs(cm, q, steer, current)), (dof, q)
             a, w, fo, Fz = model.evaluate(q[None], steer[None], current[None])
-            acc, out = compiled.outputs(cm, q, steer, current)
+            acc, out = point.outputs(cm, q, steer, current)
             assert close(a[0], acc)
             for k, col in enumerate(("alpha", "F_n", "F_ground_long", None, "omega", None, "current")):
                 want = {None: None}.get(col, fo.get(col))
@@ -84,7 +84,7 @@ def test_four_dof_with_a_sprung_mass_and_dynamic_loads():
         cm = compiled.CompiledModel(model)
         rng = np.random.default_rng(11)
         for q, steer, current in random_states(model, rng):
-            assert close(model.rhs(q[None], steer[None], current[None])[0], compiled.rhs(cm, q, steer, current))
+            assert close(model.rhs(q[None], steer[None], current[None])[0], point.rhs(cm, q, steer, current))
         sched = exciting_schedule(spec)
         a = simulate(spec, sched, duration_s=0.3, options=AnalyticOptions(engine="numpy"))
         b = simulate(spec, sched, duration_s=0.3)
@@ -102,7 +102,7 @@ def test_voltage_drive_and_dynamic_loads():
         volt = np.where(model.is_driven, rng.normal(size=model.n) * 12, np.nan)
         volt[0] = np.nan  # unit 0 stays current-driven
         ref = model.rhs(q[None], steer[None], current[None], volt[None])[0]
-        assert close(ref, compiled.rhs(cm, q, steer, current, volt))
+        assert close(ref, point.rhs(cm, q, steer, current, volt))
 
 
 @pytest.mark.parametrize("path", MODELS, ids=lambda p: p.stem)
@@ -114,7 +114,7 @@ def test_steering_jump_rematches_like_the_reference(path):
     for q, s0, _ in random_states(model, rng, 10):
         s1 = s0 + rng.normal(size=model.n) * 0.3 * model.is_steered
         ref = model.steering_jump(q[None], s0[None], s1[None])[0]
-        assert close(ref, compiled.steering_jump(cm, q, s0, s1))
+        assert close(ref, point.steering_jump(cm, q, s0, s1))
 
 
 @pytest.mark.parametrize(

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import compiled, point
 from agv_mj.analytic.model import IR, IU, IV, Model
 from agv_mj.cli import main
 from agv_mj.control.inverse import InverseDynamics
@@ -130,7 +130,7 @@ def _roundtrip(name):
         u, r, rates = desired(t)
         steer = inv.steering(u, -r * inv.x_P, r)
         i = inv.currents(q, steer, [rates[o] for o in inv.outputs])
-        return compiled.rhs(cm, q, steer, i)
+        return point.rhs(cm, q, steer, i)
 
     q = model.initial_state()
     dt, t, worst = 2e-3, 0.0, 0.0
@@ -228,10 +228,10 @@ def test_linear_model_predicts_a_small_perturbation():
     def run(q):
         h = 1e-4
         for _ in range(200):  # 20 ms: the lateral modes are fast
-            k1 = compiled.rhs(cm, q, steer, current)
-            k2 = compiled.rhs(cm, q + h / 2 * k1, steer, current)
-            k3 = compiled.rhs(cm, q + h / 2 * k2, steer, current)
-            k4 = compiled.rhs(cm, q + h * k3, steer, current)
+            k1 = point.rhs(cm, q, steer, current)
+            k2 = point.rhs(cm, q + h / 2 * k1, steer, current)
+            k3 = point.rhs(cm, q + h / 2 * k2, steer, current)
+            k4 = point.rhs(cm, q + h * k3, steer, current)
             q = q + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         return q
 

@@ -21,7 +21,7 @@ import pytest
 
 sp = pytest.importorskip("sympy")
 
-from agv_mj.analytic import compiled  # noqa: E402
+from agv_mj.analytic import point  # noqa: E402
 from agv_mj.analytic.model import IR, IU, IV, Model  # noqa: E402
 from agv_mj.cli import main  # noqa: E402
 from agv_mj.compare.case import load_case  # noqa: E402
@@ -116,7 +116,7 @@ def test_generated_rhs_equals_the_numpy_reference_and_the_compiled_engine(name, 
     got = gen.rhs(q, steer, current)
     assert _rel(got, ref) < 1e-12
     cm = model.compiled
-    c = np.array([compiled.rhs(cm, q[b], steer[b], current[b]) for b in range(q.shape[0])])
+    c = np.array([point.rhs(cm, q[b], steer[b], current[b]) for b in range(q.shape[0])])
     assert _rel(got, c) < 1e-12
 
 

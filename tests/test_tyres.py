@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import point
 from agv_mj.analytic.model import IU, IV, Model
 from agv_mj.errors import EngineError
 from agv_mj.formats.forces import BrushTyre
@@ -57,7 +57,7 @@ def side_forces(spec, engine: str) -> list[tuple[int, float, float, float]]:
         q = model.initial_state()
         q[IU], q[IV] = 1.0, math.tan(s)  # pure translation: every wheel slips by about s
         if engine == "compiled":
-            _, o = compiled.outputs(model.compiled, q, steer, current)
+            _, o = point.outputs(model.compiled, q, steer, current)
             alpha, F_lat, F_z = o[0], o[1], o[3]
         else:
             w = model.wheels(q[None, :], steer[None, :])

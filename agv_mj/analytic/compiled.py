@@ -5,6 +5,7 @@ The C library holds the same model as :mod:`agv_mj.analytic.model` (the readable
 loop, RK4 or Dormand-Prince, without Python per step; ``tests/test_compiled.py`` checks the twins at 1e-12.
 ctypes releases the GIL during a call: a batch runs its vehicles on threads. Built with the package
 (``CMakeLists.txt``) as ``agv_mj/_native/libagv_mj_analytic.so``; ``$AGV_MJ_ANALYTIC`` points elsewhere.
+One state at a time: :mod:`agv_mj.analytic.point`.
 """
 
 from __future__ import annotations
@@ -49,6 +50,9 @@ class _Model(C.Structure):
         *[(f, _D) for f in ("k_spin", "m_w", "kp", "kv", "tau_max", "F_static", "psi0", "P", "M0")],
         ("exact_b", _I),
         *[(f, _D) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu", "mf_C", "mf_E")],
+        ("nspin", C.c_int),
+        *[(f, _I) for f in ("spin_idx", "has_spin")],
+        *[(f, _D) for f in ("C_kappa", "J_spin")],
     ]
 
 
@@ -66,6 +70,7 @@ class _Schedule(C.Structure):
         ("njumps", C.c_int),
         ("steer_jumps", _D),
         ("nsteer_jumps", C.c_int),
+        ("brake", C.POINTER(_Signal)),
     ]
 
 
@@ -109,8 +114,8 @@ def lib():
             )
         L = C.CDLL(str(path))
         M, Sch, O = C.POINTER(_Model), C.POINTER(_Schedule), C.POINTER(_Options)
-        L.agv_rhs.argtypes = [M, _D, _D, _D, _D, _I, _D]
-        L.agv_outputs.argtypes = [M, _D, _D, _D, _D, _I, _D, _D]
+        L.agv_rhs.argtypes = [M, _D, _D, _D, _D, _I, _D, _D]
+        L.agv_outputs.argtypes = [M, _D, _D, _D, _D, _I, _D, _D, _D]
         L.agv_steering_jump.argtypes = [M, _D, _D, _D]
         L.agv_integrate.argtypes = [M, Sch, O, C.c_int, C.c_int, _D, _D, _D, _D]
         L.agv_trace.argtypes = [M, Sch, _D, _D, C.c_int, _D]
@@ -184,6 +189,11 @@ class CompiledModel:
             M0=d("M0", a.M0),
             exact_b=i("exact_b", a.exact_b),
             **{f: d(f, getattr(a, f)) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu", "mf_C", "mf_E")},
+            nspin=a.nspin,
+            spin_idx=i("spin", a.spin_idx),
+            has_spin=i("has_spin", a.has_spin),
+            C_kappa=d("C_kappa", a.C_kappa),
+            J_spin=d("J_spin", a.J_spin),
         )
         self._keep = keep
         self.nstate = model.nstate
@@ -220,7 +230,7 @@ class CompiledSchedule:
         names, n = model.names, model.n
         self._keep: list = []
         arrays = {}
-        for group in ("steer_rad", "current_A", "voltage_V"):
+        for group in ("steer_rad", "current_A", "voltage_V", "brake_Nm"):
             sigs = getattr(schedule, group)
             arr = (_Signal * n)(*[_signal(sigs.get(nm), self._keep) for nm in names])
             arrays[group] = arr
@@ -237,6 +247,7 @@ class CompiledSchedule:
             njumps=len(self.jumps),
             steer_jumps=_ptr(self.steer_jumps),
             nsteer_jumps=len(self.steer_jumps),
+            brake=arrays["brake_Nm"] if schedule.brake_Nm else None,
         )
 
     def ref(self):
@@ -293,80 +304,6 @@ def trace_outputs(cm: CompiledModel, cs: CompiledSchedule, t: np.ndarray, Q: np.
     out = np.empty((len(t), NOUT, cm.model.n))
     _check(lib().agv_trace(cm.ref(), cs.ref(), _ptr(t), _ptr(Q), len(t), _ptr(out)), "trace")
     return out
-
-
-class _Point:
-    """Reused buffers (and their C pointers) for evaluating one state: a controller asks for thousands a second.
-
-    Made per calling thread (a buffer is never shared between two calls in flight).
-    """
-
-    def __init__(self, cm: CompiledModel):
-        n, k = cm.model.n, cm.model.arr.k
-        self.q, self.steer, self.current = np.empty(cm.nstate), np.empty(n), np.empty(n)
-        self.volt, self.use = np.zeros(n), np.zeros(n, dtype=np.intc)
-        self.acc, self.out, self.dq = np.empty(k), np.empty((NOUT, n)), np.empty(cm.nstate)
-        self.ptr = {
-            name: _ptr(getattr(self, name), _I if name == "use" else _D)
-            for name in ("q", "steer", "current", "volt", "use", "acc", "out", "dq")
-        }
-
-    def load(self, cm, q, steer, current, voltage) -> dict:
-        """Copy one state and its inputs in (voltage: NaN where current drives, as :func:`_inputs`); returns the pointers."""
-        n = cm.model.n
-        self.q[:] = np.reshape(q, cm.nstate)
-        self.steer[:] = np.reshape(steer, n)
-        self.current[:] = np.reshape(current, n)
-        if voltage is None:
-            self.volt[:] = 0.0
-            self.use[:] = 0
-        else:
-            v = np.reshape(np.asarray(voltage, dtype=float), n)
-            self.use[:] = ~np.isnan(v)
-            self.volt[:] = np.where(np.isnan(v), 0.0, v)
-        return self.ptr
-
-
-def _point(cm: CompiledModel) -> _Point:
-    local = cm.points
-    if not hasattr(local, "point"):
-        local.point = _Point(cm)
-    return local.point
-
-
-def rhs(cm: CompiledModel, q, steer, current, voltage=None) -> np.ndarray:
-    """``dq/dt`` of one state (the reference's conventions: voltage NaN where current drives)."""
-    pt = _point(cm)
-    p = pt.load(cm, q, steer, current, voltage)
-    _check(lib().agv_rhs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["dq"]), "rhs")
-    return pt.dq.copy()
-
-
-def outputs(cm: CompiledModel, q, steer, current, voltage=None) -> tuple[np.ndarray, np.ndarray]:
-    """``(a, out)``: generalised accelerations ``(k,)`` and per-unit outputs ``(NOUT, n)`` of one state."""
-    pt = _point(cm)
-    p = pt.load(cm, q, steer, current, voltage)
-    _check(lib().agv_outputs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["acc"], p["out"]), "outputs")
-    return pt.acc.copy(), pt.out.copy()
-
-
-def accelerations_for_currents(cm: CompiledModel, q, steer, currents) -> np.ndarray:
-    """Generalised accelerations ``(m, k)`` of one state and steering (loaded once) under each of ``m`` current vectors ``(m, n)``."""
-    pt = _point(cm)
-    p = pt.load(cm, q, steer, currents[0], None)
-    out = np.empty((len(currents), cm.model.arr.k))
-    for j, c in enumerate(currents):
-        pt.current[:] = c
-        _check(lib().agv_outputs(cm.ref(), p["q"], p["steer"], p["current"], p["volt"], p["use"], p["acc"], p["out"]), "outputs")
-        out[j] = pt.acc
-    return out
-
-
-def steering_jump(cm: CompiledModel, q, steer_before, steer_after) -> np.ndarray:
-    q = _d(q).reshape(cm.nstate).copy()
-    sb, sa = _d(steer_before).reshape(cm.model.n), _d(steer_after).reshape(cm.model.n)
-    _check(lib().agv_steering_jump(cm.ref(), _ptr(q), _ptr(sb), _ptr(sa)), "steering jump")
-    return q
 
 
 def signal_value(sig, t: float, *, rate: bool = False) -> float:

@@ -21,6 +21,7 @@ class InputArrays:
         self.model = model
         self.schedules = schedules
         self.has_voltage = any(s.voltage_V for s in schedules)
+        self.has_brake = any(s.brake_Nm for s in schedules)
         # Steering that moves between its jumps (ramps, tables, sines) has a rate; constants and steps have none.
         self.has_steer_rate = any(type(sig).rate is not Signal.rate for s in schedules for sig in s.steer_rad.values())
         self._last_t, self._last = None, None
@@ -33,14 +34,15 @@ class InputArrays:
         return out
 
     def at(self, t: float):
-        """``(steer, current, voltage or None, steer rate or None)`` at time ``t`` (the last time is cached: RK4 asks twice).
+        """``(steer, current, voltage or None, steer rate or None, brake or None)`` at ``t`` (the last time is cached: RK4 asks twice).
 
         ``voltage`` is NaN for the units whose motor is driven by its current.
         """
         if self._last_t != t:
             volt = self._eval("voltage_V", t, np.nan) if self.has_voltage else None
             rate = self._eval("steer_rad", t, rate=True) if self.has_steer_rate else None
-            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt, rate)
+            brake = self._eval("brake_Nm", t) if self.has_brake else None
+            self._last = (self._eval("steer_rad", t), self._eval("current_A", t), volt, rate, brake)
             self._last_t = t
         return self._last
 
@@ -85,13 +87,15 @@ def _dp_step(f, t, q, dt):
     return q5, q5 - q4
 
 
-def resolved(model, options: AnalyticOptions) -> AnalyticOptions:
-    """``options`` with the step chosen (the longest stable one) where none was given; a given RK4 step beyond the limit is refused."""
+def resolved(model, options: AnalyticOptions, schedule=None) -> AnalyticOptions:
+    """``options`` with the step chosen (the longest stable one) where none was given; a given RK4 step beyond the limit is refused.
+
+    ``schedule``: the run's inputs (its brakes stiffen the spins at rest)."""
     v = model.vehicle
     if options.dt_s is None:
-        return replace(options, dt_s=v.stable_step(stability.RK4_LIMIT) if options.method == "rk4" else stability.BASE_STEP_S)
+        return replace(options, dt_s=v.stable_step(stability.RK4_LIMIT, schedule) if options.method == "rk4" else stability.BASE_STEP_S)
     if options.method == "rk4" and options.check_step:
-        problem = v.step_problem(options.dt_s, stability.RK4_LIMIT, "dt_s")
+        problem = v.step_problem(options.dt_s, stability.RK4_LIMIT, "dt_s", schedule)
         if problem:
             raise EngineError(problem + ", or the adaptive rk45")
     return options
@@ -115,7 +119,7 @@ def integrate(
     trial step). Returns ``(t, q)`` sampled every ``output_dt_s``: shapes
     ``(k,)`` and ``(k, B, nstate)``. ``progress(frac)`` is called now and then.
     """
-    options = resolved(model, options)
+    options = resolved(model, options, list(inputs.schedules))
     dt_s, rtol, atol = options.dt_s, options.rtol, options.atol
     B = len(inputs.schedules)
     q = model.initial_state(B) if q0 is None else np.array(q0, dtype=float).reshape(B, model.nstate)

@@ -2,11 +2,12 @@
 
 State per vehicle (ISO 8855, body frame origin below the mass centre)::
 
-    q = [X, Y, theta, phi, u, v, p, r, psi_1..psi_k, psi'_1..psi'_k]
+    q = [X, Y, theta, phi, u, v, p, r, psi_1..psi_k, psi'_1..psi'_k, omega_1..omega_m]
 
 (``phi``, ``p`` stay 0 below 4 DOF; ``v`` stays 0 at 2 DOF; ``psi_j`` are the
 angles that are states: free casters' swivel angles and, with servo
-steering, the steering angles.) The generalised accelerations
+steering, the steering angles; ``omega_j`` the spin of the wheels whose tyre
+has longitudinal slip, docs/limits.md.) The generalised accelerations
 ``a = (u', v', p', r', psi''...)`` solve Kane's equations ``M a = f``
 (``docs/model.md``, equations of motion):
 
@@ -41,6 +42,7 @@ from functools import cached_property
 import numpy as np
 
 from agv_mj.analytic.compiled import CompiledModel
+from agv_mj.errors import EngineError
 from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import GRAVITY_MPS2, VehicleSpec
 from agv_mj.vehicle import loads, wheel_law
@@ -69,7 +71,12 @@ class Model:
         self.is_driven, self.is_steered, self.is_caster = a.is_driven, a.is_steered, a.is_caster
         self.dynamic = v.dynamic_loads
         self.P_transfer = v.transfer_matrix
-        self.nstate = NBODY + 2 * a.nsw
+        self.nspin = a.nspin
+        self.nstate = NBODY + 2 * a.nsw + a.nspin
+        if a.nspin and a.exact_b[a.spin_idx].any():
+            raise EngineError(
+                "longitudinal slip (tyre.slip_stiffness_N) on an exactly read Type B column is not built: use type_b = 'planar'"
+            )
 
     @cached_property
     def compiled(self):
@@ -96,7 +103,7 @@ class Model:
         psi = a.headings(steer, q[:, NBODY : NBODY + self.nsw])
         psidot = np.zeros((B, self.n))
         if self.nsw:
-            psidot[:, a.sw_idx] = q[:, NBODY + self.nsw :]
+            psidot[:, a.sw_idx] = q[:, NBODY + self.nsw : NBODY + 2 * self.nsw]
         c, s = np.cos(psi), np.sin(psi)
         ox, oy, px, py = a.contact_points(c, s)
         # Inertial velocity of P (body axes); a unit's arm turns at r + psi'.
@@ -104,12 +111,19 @@ class Model:
         vy = v + r * px + psidot * ox
         v_long = c * vx + s * vy
         v_lat = -s * vx + c * vy
-        return dict(psi=psi, c=c, s=s, ox=ox, oy=oy, px=px, py=py, v_long=v_long, v_lat=v_lat, speed=np.hypot(vx, vy), psidot=psidot)
+        out = dict(psi=psi, c=c, s=s, ox=ox, oy=oy, px=px, py=py, v_long=v_long, v_lat=v_lat, speed=np.hypot(vx, vy), psidot=psidot)
+        if self.nspin:  # the spin of each slipping wheel (0 elsewhere)
+            out["omega"] = np.zeros((B, self.n))
+            out["omega"][:, a.spin_idx] = q[:, NBODY + 2 * self.nsw :]
+        return out
 
     # ----------------------------------------------------------------- forces
 
-    def forces(self, w: dict, F_z: np.ndarray, current: np.ndarray, voltage: np.ndarray | None, steer: np.ndarray) -> dict:
-        """Contact forces along heading and lateral, ``(B, n)``, and the steering servo torques."""
+    def forces(self, w: dict, F_z: np.ndarray, current: np.ndarray, voltage: np.ndarray | None, steer: np.ndarray, brake=None) -> dict:
+        """Contact forces along heading and lateral, ``(B, n)``, and the steering servo torques.
+
+        A slipping wheel (``has_spin``) pushes the vehicle with its tyre's force; its motor and brake turn the spin:
+        ``spin_dot`` is its state's derivative."""
         a = self.arr
         eps, law = self.opt.v_eps_mps, self.opt.regularisation
         alpha = wheel_law.slip_angle(w["v_long"], w["v_lat"], eps, law)
@@ -118,6 +132,8 @@ class Model:
         )
         F_roll = wheel_law.rolling_force(w["v_long"], w["speed"], F_z, a.k1, a.k2, eps, law)
         omega = w["v_long"] / a.R
+        if self.nspin:
+            omega = np.where(a.has_spin, w["omega"], omega)
         if voltage is not None:  # NaN where the motor is driven by its current
             current = np.where(np.isnan(voltage), current, wheel_law.voltage_to_current(voltage, omega, a.N, a.k_e, a.R_a))
         F_drive = np.where(
@@ -126,11 +142,25 @@ class Model:
             0.0,
         )
         tau = wheel_law.servo_torque(a.effective_steer(steer), w["psi"], w["psidot"], a.kp, a.kv, a.tau_max)
-        return dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current, tau=tau)
+        out = dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current, tau=tau)
+        if self.nspin:
+            kappa = np.where(a.has_spin, wheel_law.slip_ratio(omega, w["v_long"], a.R, eps, law), 0.0)
+            F_x, F_y = wheel_law.combined_brush(kappa, alpha, a.C_kappa, a.C_alpha, F_z, a.mu)
+            torque = F_drive * a.R - a.R * F_x
+            if brake is not None:
+                torque = torque + wheel_law.brake_torque(brake, omega, self.opt.omega_eps_radps, law)
+            hs = a.has_spin
+            out.update(
+                kappa=kappa,
+                F_n=np.where(hs, F_y + wheel_law.coulomb_side_force(w["v_lat"], F_z, a.k_cn, eps, law), F_n),
+                F_drive=np.where(hs, F_x, F_drive),  # the force the wheel's drive puts on the vehicle: the tyre's
+                spin_dot=(torque / np.where(hs, a.J_spin, 1.0))[:, a.spin_idx],
+            )
+        return out
 
     # -------------------------------------------------------------- dynamics
 
-    def accelerations(self, q, steer, current, voltage=None, F_z=None, steer_rate=None):
+    def accelerations(self, q, steer, current, voltage=None, F_z=None, steer_rate=None, brake=None):
         """Solve ``M a = f``; returns ``(a, wheels, forces, F_z)``, ``a`` of shape ``(B, 4 + nsw)``.
 
         ``steer_rate``: the commanded steering angles' rates (ramps, tables, sines; None: 0)."""
@@ -139,7 +169,7 @@ class Model:
         w = self.wheels(q, steer)
         if F_z is None:
             F_z = np.broadcast_to(ar.F_static, (B, self.n))
-        fo = self.forces(w, F_z, current, voltage, steer)
+        fo = self.forces(w, F_z, current, voltage, steer, brake)
         u, v, p, r, phi = q[:, IU, None], q[:, IV, None], q[:, IP], q[:, IR, None], q[:, IPHI]
         c, s, px, py, ox, oy, psidot = w["c"], w["s"], w["px"], w["py"], w["ox"], w["oy"], w["psidot"]
         E = partials(ar, px, py, ox, oy)
@@ -215,7 +245,7 @@ class Model:
             return q
         w = np.zeros((q.shape[0], a.k))
         w[:, :4] = q[:, IU : IR + 1]
-        w[:, 4:] = q[:, NBODY + self.nsw :]
+        w[:, 4:] = q[:, NBODY + self.nsw : NBODY + 2 * self.nsw]
 
         def g_of(psi):
             c, s = np.cos(psi), np.sin(psi)
@@ -239,7 +269,7 @@ class Model:
         w1[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], rhs[:, fr][..., None])[..., 0]
         out = q.copy()
         out[:, IU : IR + 1] = w1[:, :4]
-        out[:, NBODY + self.nsw :] = w1[:, 4:]
+        out[:, NBODY + self.nsw : NBODY + 2 * self.nsw] = w1[:, 4:]
         return out
 
     def loads_for(self, q, a):
@@ -249,17 +279,17 @@ class Model:
         a_y = a[:, 1] + r * u
         return loads.transferred_loads(self.spec, self.arr.F_static, self.P_transfer, a_x, a_y, q[:, IPHI])
 
-    def evaluate(self, q, steer, current, voltage=None, steer_rate=None):
+    def evaluate(self, q, steer, current, voltage=None, steer_rate=None, brake=None):
         """Accelerations with the spec's load model (one fixed-point pass for ``dynamic``)."""
-        a, w, fo, F_z = self.accelerations(q, steer, current, voltage, steer_rate=steer_rate)
+        a, w, fo, F_z = self.accelerations(q, steer, current, voltage, steer_rate=steer_rate, brake=brake)
         if self.dynamic:
             F_z = self.loads_for(q, a)
-            a, w, fo, F_z = self.accelerations(q, steer, current, voltage, F_z, steer_rate)
+            a, w, fo, F_z = self.accelerations(q, steer, current, voltage, F_z, steer_rate, brake)
         return a, w, fo, F_z
 
-    def rhs(self, q, steer, current, voltage=None, steer_rate=None):
-        """State derivative ``dq/dt``, shape ``(B, nstate)``."""
-        a = self.evaluate(q, steer, current, voltage, steer_rate)[0]
+    def rhs(self, q, steer, current, voltage=None, steer_rate=None, brake=None):
+        """State derivative ``dq/dt``, shape ``(B, nstate)``; ``brake``: the brake torques ``(B, n)`` (None: none)."""
+        a, _, fo, _ = self.evaluate(q, steer, current, voltage, steer_rate, brake)
         th, u, v = q[:, ITH], q[:, IU], q[:, IV]
         dq = np.empty_like(q)
         dq[:, IX] = u * np.cos(th) - v * np.sin(th)
@@ -267,6 +297,9 @@ class Model:
         dq[:, ITH] = q[:, IR]
         dq[:, IPHI] = q[:, IP]
         dq[:, IU : IR + 1] = a[:, :4]
-        dq[:, NBODY : NBODY + self.nsw] = q[:, NBODY + self.nsw :]
-        dq[:, NBODY + self.nsw :] = a[:, 4:]
+        nsw, base = self.nsw, NBODY + 2 * self.nsw
+        dq[:, NBODY : NBODY + nsw] = q[:, NBODY + nsw : base]
+        dq[:, NBODY + nsw : base] = a[:, 4:]
+        if self.nspin:
+            dq[:, base:] = fo["spin_dot"]
         return dq

@@ -49,8 +49,8 @@ def trace_from_states(model: Model, inputs: InputArrays, t: np.ndarray, Q: np.nd
     """Evaluate the wheel quantities of the model at the sampled states ``Q`` (``(k, nstate)``)."""
     per = {c: np.zeros((len(t), model.n)) for c in UNIT_COLUMNS}
     for j, tj in enumerate(t):
-        steer, current, volt, rate = inputs.at(float(tj))
-        _, w, fo, F_z = model.evaluate(Q[j : j + 1], steer, current, volt, rate)
+        steer, current, volt, rate, brake = inputs.at(float(tj))
+        _, w, fo, F_z = model.evaluate(Q[j : j + 1], steer, current, volt, rate, brake)
         per["slip_rad"][j] = fo["alpha"][0]
         per["F_lat_N"][j] = fo["F_n"][0]
         per["F_long_N"][j] = fo["F_ground_long"][0]
@@ -84,7 +84,7 @@ def simulate(
     model = model_of(vehicle)
     schedule, duration_s = run_inputs(model.spec, schedule, duration_s)
     model.vehicle.check_schedule(schedule)  # the one input check of both engines
-    options = resolved(model, options)
+    options = resolved(model, options, schedule)
     problems = run_problems(duration_s, output_dt_s, options.dt_s if options.method == "rk4" else None)
     if problems:
         raise EngineError("; ".join(problems))
@@ -127,7 +127,7 @@ def simulate_batch(
         for k in idx:
             models[g].vehicle.check_schedule(schedules[k])  # name checks before any run starts
     if options.engine == "compiled":
-        jobs = [(models[g], resolved(models[g], options), k) for g, idx in groups.items() for k in idx]
+        jobs = [(models[g], resolved(models[g], options, schedules[k]), k) for g, idx in groups.items() for k in idx]
         for m in models.values():
             m.compiled  # noqa: B018 - built once, before the threads share it
         done = 0

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import compiled, point
 from agv_mj.analytic.model import IR, IU, IV, NBODY, Model
 from agv_mj.errors import EngineError
 from agv_mj.vehicle.kinematics import inverse_kinematics
@@ -128,7 +128,7 @@ class InverseDynamics:
     def accelerations(self, q, steer, current) -> np.ndarray:
         """Generalised accelerations ``(u', v', p', r', psi''...)`` of the forward model."""
         if self.cm is not None:
-            return compiled.outputs(self.cm, q, steer, current)[0]
+            return point.outputs(self.cm, q, steer, current)[0]
         return self.model.evaluate(np.asarray(q, dtype=float)[None, :], np.asarray(steer)[None, :], np.asarray(current)[None, :])[0][0]
 
     def affine(self, q, steer) -> tuple[np.ndarray, np.ndarray]:
@@ -138,7 +138,7 @@ class InverseDynamics:
         E = np.zeros((1 + len(self.driven), n))
         E[1 + np.arange(len(self.driven)), self.driven] = 1.0
         if self.cm is not None:
-            acc = compiled.accelerations_for_currents(self.cm, q, steer, E)
+            acc = point.accelerations_for_currents(self.cm, q, steer, E)
         else:
             acc = np.array([self.accelerations(q, steer, e) for e in E])
         a0 = acc[0]

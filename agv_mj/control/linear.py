@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import compiled, point
 from agv_mj.analytic.model import IP, IPHI, IR, IU, IV, IX, NBODY, Model
 from agv_mj.control.inverse import InverseDynamics
 from agv_mj.control.reference import reference_of
@@ -36,7 +36,7 @@ def rhs_of(model: Model):
 
     def f(q, steer, current):
         if cm is not None:
-            return compiled.rhs(cm, q, steer, current)
+            return point.rhs(cm, q, steer, current)
         return model.rhs(np.asarray(q, dtype=float)[None, :], np.asarray(steer)[None, :], np.asarray(current)[None, :])[0]
 
     return f

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agv_mj import engines
-from agv_mj.analytic import compiled
+from agv_mj.analytic import point
 from agv_mj.analytic.model import ITH
 from agv_mj.analytic.run import model_of
 from agv_mj.control import native
@@ -103,6 +103,10 @@ def track(
         raise EngineError(f"loop = {loop!r}: choose one of {', '.join(LOOPS)}")
     check_length(reference, 1.0 / gains.rate_hz)
     vehicle = prepare(vehicle, model)
+    if vehicle.arrays.nspin:
+        raise EngineError(
+            "tracking: the tracker's inverse dynamics has wheels that roll without slip; leave tyre.slip_stiffness_N out to track"
+        )
     plant = engines.plant(vehicle, engine=engine, analytic=analytic, mujoco=mujoco)
     ctl = Tracker(model_of(vehicle), reference, gains)
     T = ctl.dt
@@ -140,7 +144,7 @@ def ground_forces(model, run: TrackRun) -> np.ndarray:
     zero = np.zeros(model.n)
     for k, q in enumerate(run.states):
         steer, current = (run.steer[k - 1], run.current[k - 1]) if k else (zero, zero)
-        _, o = compiled.outputs(model.compiled, q, steer, current)
+        _, o = point.outputs(model.compiled, q, steer, current)
         out[k] = o[1], o[2]
     return out
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import point
 from agv_mj.analytic.model import IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.control.inverse import InverseDynamics
 from agv_mj.control.reference import Reference
@@ -116,7 +116,7 @@ class Tracker:
         """
         zero = np.zeros(self.model.n)
         if self.inv.cm is not None:
-            return compiled.outputs(self.inv.cm, q, self.last_steer, zero)[1][OMEGA_ROW]
+            return point.outputs(self.inv.cm, q, self.last_steer, zero)[1][OMEGA_ROW]
         w = self.model.wheels(np.asarray(q, dtype=float)[None, :], self.last_steer[None, :])
         return (w["v_long"] / self.model.arr.R)[0]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agv_mj.analytic import compiled
+from agv_mj.analytic import compiled, point
 from agv_mj.analytic import run as analytic_run
 from agv_mj.analytic.integrate import resolved
 from agv_mj.engines.base import Measurement
@@ -42,12 +42,12 @@ class AnalyticPlant:
         self.t = 0.0
 
     def measure(self) -> Measurement:
-        _, out = compiled.outputs(self.cm, self.q, self.steer, self.current)
+        _, out = point.outputs(self.cm, self.q, self.steer, self.current)
         return Measurement(self.q.copy(), out[OMEGA_ROW].copy(), out[FZ_ROW].copy())
 
     def advance(self, steer: np.ndarray, current: np.ndarray, T: float) -> None:
         if np.any(steer != self.steer):
-            self.q = compiled.steering_jump(self.cm, self.q, self.steer, steer)
+            self.q = point.steering_jump(self.cm, self.q, self.steer, steer)
         self.steer, self.current = steer.copy(), current.copy()
         self.held.hold(self.steer, self.current)
         _, Q = compiled.integrate(self.cm, self.held, T, self.options, T, q0=self.q)

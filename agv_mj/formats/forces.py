@@ -25,6 +25,12 @@ class BrushTyre:
     TAG: ClassVar[str] = "brush"
     model: ClassVar[str] = "brush"
     mu: float = decl(doc="Friction coefficient of the tyre on the floor (0.01 to 5).", ge=0.01, le=5.0)
+    slip_stiffness_N: float | None = decl(
+        None,
+        doc="C_kappa: longitudinal slip stiffness (N per unit slip). Given, the wheel's spin is a state: traction and braking are "
+        "friction-limited with the side force (the friction circle); absent, the wheel rolls without slip.",
+        gt=0,
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -70,12 +76,17 @@ SideFriction = register_tagged(
 )
 
 
+def has_slip(tyre) -> bool:
+    """Whether the tyre models longitudinal slip (its wheel's spin a state of the analytic engine)."""
+    return getattr(tyre, "slip_stiffness_N", None) is not None
+
+
 def tyre_note(units) -> str | None:
-    """A line for the user where a unit has a brush tyre: what is friction-limited and what is not yet."""
-    brush = [u.name for u in units if u.tyre is not None and u.tyre.model != "linear"]
-    if not brush:
+    """A line for the user where a unit has a friction-limited tyre without longitudinal slip: what is not friction-limited."""
+    rolling = [u.name for u in units if u.tyre is not None and u.tyre.model != "linear" and not has_slip(u.tyre)]
+    if not rolling:
         return None
     return (
-        f"note: friction-limited tyres on {', '.join(brush)}: their side forces are friction-limited, their traction and braking "
-        "are not yet (the analytic engine's wheels roll without slip, MuJoCo's slip law is stiff): docs/limits.md"
+        f"note: friction-limited tyres on {', '.join(rolling)}: their side forces are friction-limited, their traction and braking "
+        "are not (no tyre.slip_stiffness_N: the wheels roll without slip): docs/limits.md"
     )

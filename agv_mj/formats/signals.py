@@ -33,6 +33,11 @@ class Signal:
         """The signal multiplied by ``k`` (frame conversion)."""
         return replace(self, **{f: _scale(getattr(self, f), k) for f in self.SCALED})
 
+    def peak(self) -> float:
+        """The largest ``|u(t)|`` (the value fields' largest magnitude; a sine's offset plus amplitude)."""
+        vals = [x for f in self.SCALED for x in (getattr(self, f) if isinstance(getattr(self, f), tuple) else (getattr(self, f),))]
+        return max((abs(x) for x in vals), default=0.0)
+
     def check(self) -> list[tuple[tuple, object, str]]:
         return []
 
@@ -171,6 +176,9 @@ class Sine(Signal):
     def jumps(self) -> tuple[float, ...]:
         return (self.start_s,) if self.start_s > 0 and math.sin(self.phase_rad) != 0 and self.amplitude != 0 else ()
 
+    def peak(self) -> float:
+        return abs(self.offset) + abs(self.amplitude)
+
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         w = 2.0 * math.pi * self.frequency_hz
@@ -195,12 +203,15 @@ class Schedule:
     current_A: Mapping[str, AnySignal] = decl({}, doc="Motor current per driven unit name.")
     voltage_V: Mapping[str, AnySignal] = decl({}, doc="Motor voltage per driven unit name (needs back-EMF data).")
     steer_rad: Mapping[str, AnySignal] = decl({}, doc="Steering angle per steered unit name.")
+    brake_Nm: Mapping[str, AnySignal] = decl(
+        {}, doc="Brake torque on the wheel per unit name (N m, its magnitude; the unit's tyre needs slip_stiffness_N)."
+    )
 
     def __post_init__(self):
-        for name in ("current_A", "voltage_V", "steer_rad"):
+        for name in ("current_A", "voltage_V", "steer_rad", "brake_Nm"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
 
-    def jumps(self, groups=("current_A", "voltage_V", "steer_rad")) -> tuple[float, ...]:
+    def jumps(self, groups=("current_A", "voltage_V", "steer_rad", "brake_Nm")) -> tuple[float, ...]:
         """Sorted times where any signal of ``groups`` jumps (t = 0 included: the inputs step from rest)."""
         out = {0.0}
         for g in groups:

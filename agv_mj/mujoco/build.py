@@ -136,6 +136,11 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
     vehicle = prepare(vehicle)
     options = resolved(vehicle, options)
     vspec, arr = vehicle.spec, vehicle.arrays
+    if arr.nspin:
+        raise EngineError(
+            f"units {', '.join(vehicle.names[i] for i in arr.spin_idx)}: longitudinal slip (tyre.slip_stiffness_N) and brakes are built "
+            "in the analytic engine only, not yet in MuJoCo's wheel law: run --engine analytic, or leave slip_stiffness_N out"
+        )
     lay = arr.layout
     b = vspec.body
     s = mujoco.MjSpec()

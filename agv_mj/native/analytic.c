@@ -100,6 +100,11 @@ void agv_inputs(const agv_model* m, const agv_schedule* s, double t, double* ste
   }
 }
 
+// The brake torques at t (0 without brakes).
+static void brakes(const agv_model* m, const agv_schedule* s, double t, double* brake) {
+  for (int i = 0; i < m->n; i++) brake[i] = s->brake ? agv_signal_value(s->brake + i, t) : 0.0;
+}
+
 // The last double before t: a step ending at t sees the inputs' left limit.
 static double just_before(double t) { return nextafter(t, -INFINITY); }
 
@@ -304,15 +309,19 @@ static int solve_free(const agv_model* m, const double* M, const double* f, doub
 
 // --------------------------------------------------------------- dynamics
 
-// Accelerations a (k) at the geometry g for loads Fz; with out != NULL also the per-unit outputs.
+// Accelerations a (k) at the geometry g for loads Fz; with out != NULL also the per-unit outputs, with spin_dot != NULL the
+// spin states' derivatives (brake: per-unit torques or NULL).
 static int accelerations(const agv_model* m, const Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current_in,
-                         const double* voltage, const int* use_voltage, const double* Fz, double* a, double* out) {
+                         const double* voltage, const int* use_voltage, const double* brake, const double* Fz, double* a, double* out, double* spin_dot) {
   const int n = m->n, k = m->k, law = m->law;
   const double eps = m->v_eps;
   const double u = q[IU], v = q[IV], p = q[IP], r = q[IR], phi = q[IPHI];
   double f[AGV_MAX_K], M[AGV_MAX_K * AGV_MAX_K];
   double a_l0[AGV_MAX_UNITS], F_h[AGV_MAX_UNITS];
+  int spin_col[AGV_MAX_UNITS];  // the unit's spin state in q, -1: it rolls without slip
   Partials e;
+  for (int i = 0; i < n; i++) spin_col[i] = -1;
+  for (int j = 0; j < m->nspin; j++) spin_col[m->spin_idx[j]] = AGV_NBODY + 2 * m->nsw + j;
   memcpy(M, m->M0, sizeof(double) * k * k);
   for (int l = 0; l < k; l++) f[l] = 0.0;
   for (int i = 0; i < n; i++) {
@@ -323,12 +332,23 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     const double v_long = c * vx + s * vy, v_lat = -s * vx + c * vy;
     const double speed = sqrt(vx * vx + vy * vy);
     const double alpha = agv_slip_angle(v_long, v_lat, eps, law);
-    const double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], m->mu[i], m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
+    double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], m->mu[i], m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
     const double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
-    const double omega = v_long / m->R[i];
+    const int sc = spin_col[i];
+    const double omega = sc >= 0 ? q[sc] : v_long / m->R[i];
     double current = current_in[i];
     if (use_voltage[i]) current = agv_voltage_to_current(voltage[i], omega, m->N[i], m->k_e[i], m->R_a[i]);
-    const double F_drive = m->is_driven[i] ? agv_motor_force(current, omega, m->R[i], m->K_T[i], m->N[i], m->D[i], m->T_f[i], m->omega_eps, law) : 0.0;
+    double F_drive = m->is_driven[i] ? agv_motor_force(current, omega, m->R[i], m->K_T[i], m->N[i], m->D[i], m->T_f[i], m->omega_eps, law) : 0.0;
+    if (sc >= 0) {  // a slipping wheel: the tyre's force on the vehicle, the motor and brake on the spin (vehicle/wheel_law.py)
+      double Fx, Fy;
+      const double kappa = agv_slip_ratio(omega, v_long, m->R[i], eps, law);
+      agv_combined_brush(kappa, alpha, m->C_kappa[i], m->C_alpha[i], Fz[i], m->mu[i], &Fx, &Fy);
+      double torque = F_drive * m->R[i] - m->R[i] * Fx;
+      if (brake) torque = torque + agv_brake_torque(brake[i], omega, m->omega_eps, law);
+      if (spin_dot) spin_dot[sc - AGV_NBODY - 2 * m->nsw] = torque / m->J_spin[i];
+      F_n = Fy + -m->k_cn[i] * Fz[i] * agv_sat(v_lat, eps, law);
+      F_drive = Fx;
+    }
     // Velocity part of the wheel centre's acceleration and of the spin rate's rate.
     const double spin = 2.0 * r * pd + pd * pd;
     const double a0x = -r * v - r * r * g->px[i] - spin * g->ox[i];
@@ -403,21 +423,25 @@ static void transferred_loads(const agv_model* m, const double* q, const double*
 
 // The model's load rule: static loads, or one fixed-point pass of load transfer.
 static int evaluate(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current, const double* voltage,
-                    const int* use_voltage, double* a, double* out) {
+                    const int* use_voltage, const double* brake, double* a, double* out, double* spin_dot) {
   geometry(m, q, steer, g);
-  int rc = accelerations(m, g, q, steer, steer_rate, current, voltage, use_voltage, m->F_static, a, m->dynamic ? NULL : out);
-  if (rc != AGV_OK || !m->dynamic) return rc;
+  const int last = !m->dynamic;
+  int rc = accelerations(m, g, q, steer, steer_rate, current, voltage, use_voltage, brake, m->F_static, a, last ? out : NULL, last ? spin_dot : NULL);
+  if (rc != AGV_OK || last) return rc;
   double Fz[AGV_MAX_UNITS];
   transferred_loads(m, q, a, Fz);
-  return accelerations(m, g, q, steer, steer_rate, current, voltage, use_voltage, Fz, a, out);
+  return accelerations(m, g, q, steer, steer_rate, current, voltage, use_voltage, brake, Fz, a, out, spin_dot);
 }
 
-static int bad_model(const agv_model* m) { return m->n > AGV_MAX_UNITS || m->n < 0 || m->nsw < 0 || m->k != 4 + m->nsw || m->nfree > m->k; }
+static int bad_model(const agv_model* m) {
+  return m->n > AGV_MAX_UNITS || m->n < 0 || m->nsw < 0 || m->k != 4 + m->nsw || m->nfree > m->k || m->nspin < 0 || m->nspin > m->n;
+}
 
-int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* acc, double* out) {
+int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage,
+                const double* brake, double* acc, double* out) {
   if (bad_model(m)) return AGV_BAD_MODEL;
   Geometry g = {.valid = 0};
-  return evaluate(m, &g, q, steer, NULL, current, voltage, use_voltage, acc, out);
+  return evaluate(m, &g, q, steer, NULL, current, voltage, use_voltage, brake, acc, out, NULL);
 }
 
 int agv_contact_points(const agv_model* m, const double* q, const double* steer, double* c, double* s, double* px, double* py) {
@@ -441,9 +465,9 @@ int agv_rolling_speeds(const agv_model* m, const double* q, const double* steer,
 }
 
 static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double* steer, const double* steer_rate, const double* current, const double* voltage,
-                 const int* use_voltage, double* dq) {
+                 const int* use_voltage, const double* brake, double* dq) {
   double a[AGV_MAX_K];
-  int rc = evaluate(m, g, q, steer, steer_rate, current, voltage, use_voltage, a, NULL);
+  int rc = evaluate(m, g, q, steer, steer_rate, current, voltage, use_voltage, brake, a, NULL, dq + AGV_NBODY + 2 * m->nsw);
   if (rc != AGV_OK) return rc;
   const int nsw = m->nsw;
   const double th = q[ITH], u = q[IU], v = q[IV];
@@ -459,10 +483,11 @@ static int rhs_g(const agv_model* m, Geometry* g, const double* q, const double*
   return AGV_OK;
 }
 
-int agv_rhs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* dq) {
+int agv_rhs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, const double* brake,
+            double* dq) {
   if (bad_model(m)) return AGV_BAD_MODEL;
   Geometry g = {.valid = 0};
-  return rhs_g(m, &g, q, steer, NULL, current, voltage, use_voltage, dq);
+  return rhs_g(m, &g, q, steer, NULL, current, voltage, use_voltage, brake, dq);
 }
 
 // ------------------------------------------------------------ steering jump
@@ -516,7 +541,7 @@ int agv_steering_jump(const agv_model* m, double* q, const double* steer_before,
 typedef struct {
   const agv_model* m;
   const agv_schedule* s;
-  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], steer_rate[AGV_MAX_UNITS];
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], steer_rate[AGV_MAX_UNITS], brake[AGV_MAX_UNITS];
   double t_inputs;
   int have_inputs, have_rates;
   Geometry geo;  // kept across stages and steps
@@ -527,15 +552,17 @@ static int f_at(Run* run, double t, const double* q, double* dq) {
   if (!run->have_inputs || run->t_inputs != t) {
     agv_inputs(run->m, run->s, t, run->steer, run->current, run->voltage);
     run->have_rates = steer_rates(run->m, run->s, t, run->steer_rate);
+    brakes(run->m, run->s, t, run->brake);
     run->t_inputs = t;
     run->have_inputs = 1;
   }
-  return rhs_g(run->m, &run->geo, q, run->steer, run->have_rates ? run->steer_rate : NULL, run->current, run->voltage, run->s->use_voltage, dq);
+  return rhs_g(run->m, &run->geo, q, run->steer, run->have_rates ? run->steer_rate : NULL, run->current, run->voltage, run->s->use_voltage,
+               run->s->brake ? run->brake : NULL, dq);
 }
 
 static int rk4_step(Run* run, double* q, int ns, double t, double dt, double t_next) {
-  double k1[AGV_NBODY + 2 * AGV_MAX_UNITS], k2[AGV_NBODY + 2 * AGV_MAX_UNITS], k3[AGV_NBODY + 2 * AGV_MAX_UNITS], k4[AGV_NBODY + 2 * AGV_MAX_UNITS];
-  double y[AGV_NBODY + 2 * AGV_MAX_UNITS];
+  double k1[AGV_MAX_STATE], k2[AGV_MAX_STATE], k3[AGV_MAX_STATE], k4[AGV_MAX_STATE];
+  double y[AGV_MAX_STATE];
   int rc;
   if ((rc = f_at(run, t, q, k1))) return rc;
   for (int l = 0; l < ns; l++) y[l] = q[l] + dt / 2 * k1[l];
@@ -577,7 +604,7 @@ static const double DP_B5[7] = {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.
 static const double DP_B4[7] = {5179.0 / 57600, 0, 7571.0 / 16695, 393.0 / 640, -92097.0 / 339200, 187.0 / 2100, 1.0 / 40};
 
 static int dp_step(Run* run, const double* q, int ns, double t, double dt, double* q5, double* err) {
-  double ks[7][AGV_NBODY + 2 * AGV_MAX_UNITS], y[AGV_NBODY + 2 * AGV_MAX_UNITS];
+  double ks[7][AGV_MAX_STATE], y[AGV_MAX_STATE];
   int rc;
   for (int i = 0; i < 7; i++) {
     for (int l = 0; l < ns; l++) {
@@ -608,7 +635,7 @@ static int all_finite(const double* q, int ns) {
 
 int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* o, int j0, int j1, double* clock, double* q, double* Q, double* fail_t) {
   if (bad_model(m)) return AGV_BAD_MODEL;
-  const int ns = AGV_NBODY + 2 * m->nsw;
+  const int ns = AGV_NBODY + 2 * m->nsw + m->nspin;
   Run run = {.m = m, .s = s, .have_inputs = 0};
   run.geo.valid = 0;
   double h = clock[1];
@@ -634,7 +661,7 @@ int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* 
       }
     } else {
       double t = t0, matched = -1.0;
-      double q5[AGV_NBODY + 2 * AGV_MAX_UNITS], err[AGV_NBODY + 2 * AGV_MAX_UNITS];
+      double q5[AGV_MAX_STATE], err[AGV_MAX_STATE];
       while (t < t_end - 1e-14) {
         if (t != matched && is_steer_jump(s, t)) {
           if ((rc = steering_jump_at(&run, q, t))) return rc;
@@ -681,14 +708,17 @@ int agv_integrate(const agv_model* m, const agv_schedule* s, const agv_options* 
 
 int agv_trace(const agv_model* m, const agv_schedule* s, const double* t, const double* Q, int ns, double* out) {
   if (bad_model(m)) return AGV_BAD_MODEL;
-  const int nst = AGV_NBODY + 2 * m->nsw;
-  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], rate[AGV_MAX_UNITS], a[AGV_MAX_K];
+  const int nst = AGV_NBODY + 2 * m->nsw + m->nspin;
+  double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], voltage[AGV_MAX_UNITS], rate[AGV_MAX_UNITS], brake[AGV_MAX_UNITS], a[AGV_MAX_K];
   Geometry g = {.valid = 0};
   int rc;
   for (int j = 0; j < ns; j++) {
     agv_inputs(m, s, t[j], steer, current, voltage);
     const int any = steer_rates(m, s, t[j], rate);
-    if ((rc = evaluate(m, &g, Q + (size_t)j * nst, steer, any ? rate : NULL, current, voltage, s->use_voltage, a, out + (size_t)j * AGV_NOUT * m->n))) return rc;
+    brakes(m, s, t[j], brake);
+    if ((rc = evaluate(m, &g, Q + (size_t)j * nst, steer, any ? rate : NULL, current, voltage, s->use_voltage, s->brake ? brake : NULL, a,
+                       out + (size_t)j * AGV_NOUT * m->n, NULL)))
+      return rc;
   }
   return AGV_OK;
 }

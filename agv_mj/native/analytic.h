@@ -4,8 +4,9 @@
 // fills these structures from the same VehicleArrays and checks the twins.
 //
 // State (ISO 8855 body frame): q = [X, Y, theta, phi, u, v, p, r,
-// psi_1..psi_nsw, psi'_1..psi'_nsw]; generalised speeds w = (u, v, p, r,
-// psi'_1..); accelerations a solve M a = f over the free columns.
+// psi_1..psi_nsw, psi'_1..psi'_nsw, omega_1..omega_nspin]; generalised speeds w = (u, v, p, r,
+// psi'_1..); accelerations a solve M a = f over the free columns. omega_j: the
+// spin of a wheel whose tyre has longitudinal slip (docs/limits.md).
 
 #ifndef AGV_MJ_ANALYTIC_H_
 #define AGV_MJ_ANALYTIC_H_
@@ -13,6 +14,7 @@
 #define AGV_MAX_UNITS 64
 #define AGV_NBODY 8
 #define AGV_MAX_K (4 + AGV_MAX_UNITS)
+#define AGV_MAX_STATE (AGV_NBODY + 3 * AGV_MAX_UNITS)
 #define AGV_NOUT 7  // per-unit outputs: slip, F_lat, F_long, F_z, omega, steer, current
 
 enum { AGV_OK = 0, AGV_NONFINITE = 1, AGV_SINGULAR = 2, AGV_BAD_MODEL = 3 };
@@ -42,6 +44,9 @@ typedef struct {
   const double *b_foot, *b_arm, *b_rim;  // b_rim = R sin(lambda): the cambered rim's contact point inwards of B
   const double *b_cam, *b_cam2;          // I_B sin(lambda) / R and I_B sin^2(lambda): the cambered axle's spin-yaw coupling
   const double *mu, *mf_C, *mf_E;        // friction-limited tyre: mu (0: the linear law); Magic Formula C (0: brush) and E
+  int nspin;                             // wheels whose spin is a state (longitudinal slip)
+  const int *spin_idx, *has_spin;        // their units; per unit 0/1
+  const double *C_kappa, *J_spin;        // longitudinal slip stiffness [N], the spin's inertia with the rotor's [kg m^2]
 } agv_model;
 
 // An input signal (agv_mj/formats/signals.py): p holds the shape's numbers.
@@ -63,6 +68,7 @@ typedef struct {
   int njumps;
   const double* steer_jumps;
   int nsteer_jumps;
+  const agv_signal* brake;  // per unit: the brake torque [N m]; NULL: no brakes
 } agv_schedule;
 
 typedef struct {
@@ -71,10 +77,13 @@ typedef struct {
 } agv_options;
 
 // dq/dt at q under the given inputs (length n each); returns AGV_OK or AGV_SINGULAR.
-int agv_rhs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* dq);
+// brake: per-unit brake torques, or NULL for none.
+int agv_rhs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, const double* brake,
+            double* dq);
 
 // Accelerations (k) and the per-unit outputs (AGV_NOUT x n, row per output) at q.
-int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage, double* acc, double* out);
+int agv_outputs(const agv_model* m, const double* q, const double* steer, const double* current, const double* voltage, const int* use_voltage,
+                const double* brake, double* acc, double* out);
 
 // Every unit's heading (cos, sin) and contact point in the body frame at q and the steering inputs.
 int agv_contact_points(const agv_model* m, const double* q, const double* steer, double* c, double* s, double* px, double* py);

@@ -166,11 +166,11 @@ int agv_track_tick(const agv_model* m, const agv_tracker* c, agv_tracker_state* 
   // Feedforward: the currents whose accelerations are the reference's (least squares, a = a0 + B i).
   const double rates[4] = {r->accel[k], -r->yaw_accel[k] * c->x_P, 0.0, r->yaw_accel[k]};
   double a0[AGV_MAX_K], CB[4 * AGV_MAX_UNITS], rhs[4], z[AGV_MAX_UNITS];
-  if ((rc = agv_outputs(m, q, steer, zero, zero, use, a0, out))) return rc;
+  if ((rc = agv_outputs(m, q, steer, zero, zero, use, NULL, a0, out))) return rc;
   for (int j = 0; j < nd; j++) {
     double e[AGV_MAX_UNITS] = {0};
     e[c->driven[j]] = 1.0;
-    if ((rc = agv_outputs(m, q, steer, e, zero, use, acc, out))) return rc;
+    if ((rc = agv_outputs(m, q, steer, e, zero, use, NULL, acc, out))) return rc;
     for (int o = 0; o < no; o++) CB[o * nd + j] = (acc[c->out_rows[o]] - a0[c->out_rows[o]]) * c->w_sqrt_inv[j];
   }
   for (int o = 0; o < no; o++) {
@@ -258,7 +258,7 @@ static int all_finite(const double* q, int ns) {
 
 int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_options* o, const double* q0, agv_track_out* out) {
   const int n = m->n, ns = AGV_NBODY + 2 * m->nsw;
-  if (n != c->n || n > AGV_MAX_UNITS || c->n_out > 4 || c->ndrv > n) return AGV_BAD_MODEL;
+  if (n != c->n || n > AGV_MAX_UNITS || c->n_out > 4 || c->ndrv > n || m->nspin) return AGV_BAD_MODEL;  // the tracker: wheels that roll
   // The held inputs: a constant signal per steered and per driven unit (engines/analytic.py's HeldSchedule).
   agv_signal sig_steer[AGV_MAX_UNITS], sig_current[AGV_MAX_UNITS], sig_none[AGV_MAX_UNITS];
   int use[AGV_MAX_UNITS] = {0};
@@ -282,7 +282,7 @@ int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track
   for (int k = 0; k < r->nk; k++) {
     // Measure: the spins and loads at the inputs held over the last period (the loads are the static ones unless they transfer).
     if ((rc = agv_rolling_speeds(m, q, steer_h, omega))) return rc;
-    if (m->dynamic && (rc = agv_outputs(m, q, steer_h, current_h, zero, use, acc, outs))) return rc;
+    if (m->dynamic && (rc = agv_outputs(m, q, steer_h, current_h, zero, use, NULL, acc, outs))) return rc;
     if ((rc = agv_track_tick(m, c, &st, r, k, q, steer, current))) return rc;
     memcpy(out->Q + (size_t)k * ns, q, sizeof(double) * ns);
     for (int i = 0; i < n; i++) {

@@ -58,7 +58,7 @@ static void measure(const mjModel* mm, mjData* d, const agv_model* m, const agv_
 EXPORT int agv_track_mujoco(mjModel* mm, mjData* d, const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_mj_io* io,
                             agv_track_out* out) {
   const int n = m->n, ns = AGV_NBODY + 2 * m->nsw;
-  if (n != c->n || n > AGV_MAX_UNITS || c->n_out > 4 || c->ndrv > n) return AGV_BAD_MODEL;
+  if (n != c->n || n > AGV_MAX_UNITS || c->n_out > 4 || c->ndrv > n || m->nspin) return AGV_BAD_MODEL;  // the tracker: wheels that roll
   agv_tracker_state st;
   memset(&st, 0, sizeof st);
   double q[AGV_NBODY + 2 * AGV_MAX_UNITS], omega[AGV_MAX_UNITS], Fz[AGV_MAX_UNITS], steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS];

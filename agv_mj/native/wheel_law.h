@@ -52,6 +52,25 @@ static inline double agv_tyre_force(double alpha, double cornering, double fz, d
   return -cornering * sigma * (1.0 - x + x * x / 3.0);
 }
 
+// The brush tyre under combined slip (vehicle/wheel_law.py combined_brush): s = |(C_k kappa, C_a alpha)| / (3 mu F_z), the force
+// G (s_x, -s_y) with G = mu F_z (3 - 3 s + s^2) below the slide, mu F_z / s beyond; nothing without load.
+static inline void agv_combined_brush(double kappa, double alpha, double C_kappa, double C_alpha, double fz, double mu, double* Fx, double* Fy) {
+  const double cap = mu * (fz > 0.0 ? fz : 0.0);
+  const double sx = cap > 0.0 ? C_kappa * kappa / (3.0 * cap) : 0.0, sy = cap > 0.0 ? C_alpha * alpha / (3.0 * cap) : 0.0;
+  const double sn = sqrt(sx * sx + sy * sy);
+  const double G = sn < 1.0 ? cap * (3.0 - 3.0 * sn + sn * sn) : cap / sn;
+  *Fx = G * sx;
+  *Fy = -G * sy;
+}
+
+// Longitudinal slip (R omega - v_long) / |v_long|, |.| regularised as in the slip angle.
+static inline double agv_slip_ratio(double omega, double v_long, double radius, double eps, int law) {
+  return (radius * omega - v_long) / agv_soft_abs(v_long, eps, law);
+}
+
+// Brake torque on the wheel: -|T_b| sat(omega).
+static inline double agv_brake_torque(double brake, double omega, double eps_omega, int law) { return -fabs(brake) * agv_sat(omega, eps_omega, law); }
+
 // Lateral force: the tyre's plus Coulomb side friction -k_cn F_z sat(v_lat).
 static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double mu, double mf_C, double mf_E,
                                         double fz0, double eps, int law) {

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from agv_mj.formats.forces import has_slip
 from agv_mj.formats.options import ModelOptions
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.vehicle import loads
@@ -112,8 +113,15 @@ class VehicleArrays:
         self.k_e = mot(lambda m: m.back_emf_Vs_per_rad or 0.0)
         self.R_a = mot(lambda m: m.resistance_ohm or 1.0)
         self.I_B = f(lambda u: u.spin_inertia_kgm2)
-        # Added mass of spin inertia along each heading (docs/model.md, reflected inertia).
-        self.k_spin = (self.I_B + self.J * self.N**2) / self.R**2
+        # Longitudinal slip (a brush tyre with slip_stiffness_N): the wheel's spin is a state (docs/limits.md); C_kappa 0 elsewhere.
+        self.C_kappa = f(lambda u: u.tyre.slip_stiffness_N if has_slip(u.tyre) else 0.0)
+        self.has_spin = self.C_kappa > 0
+        self.spin_idx = np.flatnonzero(self.has_spin)
+        self.nspin = len(self.spin_idx)
+        self.J_spin = self.I_B + self.J * self.N**2  # the spin's inertia with the reflected rotor's [kg m^2]
+        # Added mass of spin inertia along each heading (docs/model.md, reflected inertia) of a wheel that rolls without slip;
+        # a wheel whose spin is a state carries its inertia there.
+        self.k_spin = np.where(self.has_spin, 0.0, self.J_spin / self.R**2)
 
     def _angles(self, us, options: ModelOptions) -> None:
         """Which unit angles are states, and the initial angle of every unit."""

@@ -97,13 +97,21 @@ class PreparedVehicle:
         """Largest decay rate [1/s] of the linearised damping at standstill (:func:`agv_mj.vehicle.stability.stiffest_rate`)."""
         return stability.stiffest_rate(self.arrays, self.model)
 
-    def stable_step(self, limit: float) -> float:
-        """The longest of 0.5 ms, 0.25 ms, ... with ``dt * rate <= limit``."""
-        return stability.auto_step(self.stiffest_rate, limit)
+    def rate_for(self, schedule) -> float:
+        """The stiffest rate with the brakes of ``schedule`` (one, a list, or None): their largest torques damp the spins at rest."""
+        schedules = [s for s in (schedule if isinstance(schedule, (list, tuple)) else [schedule]) if s is not None and s.brake_Nm]
+        if not schedules:
+            return self.stiffest_rate
+        peaks = np.array([max((s.brake_Nm[u].peak() for s in schedules if u in s.brake_Nm), default=0.0) for u in self.names])
+        return max(self.stiffest_rate, stability.stiffest_rate(self.arrays, self.model, peaks))
 
-    def step_problem(self, dt_s: float, limit: float, what: str) -> str | None:
+    def stable_step(self, limit: float, schedule: Schedule | None = None) -> float:
+        """The longest of 0.5 ms, 0.25 ms, ... with ``dt * rate <= limit``."""
+        return stability.auto_step(self.rate_for(schedule), limit)
+
+    def step_problem(self, dt_s: float, limit: float, what: str, schedule: Schedule | None = None) -> str | None:
         """The problem with a given step beyond the stability limit (a message with the fix), or None."""
-        return stability.check_step(dt_s, self.stiffest_rate, limit, what)
+        return stability.check_step(dt_s, self.rate_for(schedule), limit, what)
 
     def check_schedule(self, schedule: Schedule, *, file: str | None = None, prefix: str = "inputs") -> None:
         """The one input check of both engines: every input names a unit that can take it (a current or

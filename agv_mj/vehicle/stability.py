@@ -7,7 +7,10 @@ regularisation at rest (:func:`agv_mj.vehicle.wheel_law.rest_slopes`), and
 the steering servos' damping. With their velocity rows ``J`` in the
 free accelerations, the rate is the largest eigenvalue of
 ``M^-1 sum c J^T J``; an explicit step needs ``dt * rate`` below ~2.8 (RK4)
-or 2 (semi-implicit Euler).
+or 2 (semi-implicit Euler). A wheel with longitudinal slip adds its spin to the
+speeds (inertia ``J_spin``): its slip ratio's damper ``C_kappa / eps`` (times the
+slope) on the slip velocity ``R omega - v_long``, and its motor's friction and
+brake (``brake_peak_Nm``, the schedule's largest) on the spin.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ RK4_LIMIT = 2.5  # dt * rate allowed for RK4 (its real-axis limit is 2.79)
 EULER_LIMIT = 1.5  # dt * rate allowed for MuJoCo's semi-implicit Euler (limit 2)
 
 
-def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None) -> float:
+def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None, brake_peak_Nm=None) -> float:
     """Largest decay rate [1/s] of the linearised damping at standstill (zero steering, casters at their initial angles)."""
     options = options or arr.options
     n = arr.n
@@ -37,13 +40,27 @@ def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None) -> fl
     k_lat, k_sat = wheel_law.rest_slopes(options.regularisation)
     Fz = arr.F_static
     c_lat = (k_lat * arr.C_alpha + k_sat * arr.k_cn * Fz) / eps
-    c_lon = k_sat * (arr.k1 * Fz / eps + (arr.N / arr.R) ** 2 * arr.T_f / options.omega_eps_radps)
+    friction = np.where(arr.has_spin, 0.0, (arr.N / arr.R) ** 2 * arr.T_f / options.omega_eps_radps)  # a spin state's is on it
+    c_lon = k_sat * (arr.k1 * Fz / eps + friction)
     C = np.einsum("n,ni,nj->ij", c_lat, lat, lat) + np.einsum("n,ni,nj->ij", c_lon, lon, lon)
     for j, i in enumerate(arr.sw_idx):
         C[4 + j, 4 + j] += arr.kv[i]  # steering servo damping
     M = mass_matrix(arr, c, s, E[None])[0]
     fr = arr.free
-    ev = np.linalg.eigvals(np.linalg.solve(M[np.ix_(fr, fr)], C[np.ix_(fr, fr)]))
+    M, C = M[np.ix_(fr, fr)], C[np.ix_(fr, fr)]
+    if arr.nspin:  # the speeds (free w, the spins)
+        nf, m = len(fr), arr.nspin
+        Ms, Cs = np.zeros((nf + m, nf + m)), np.zeros((nf + m, nf + m))
+        Ms[:nf, :nf], Cs[:nf, :nf] = M, C
+        brake = np.zeros(arr.n) if brake_peak_Nm is None else np.abs(np.asarray(brake_peak_Nm, dtype=float))
+        for j, i in enumerate(arr.spin_idx):
+            Ms[nf + j, nf + j] = arr.J_spin[i]
+            g = np.zeros(nf + m)  # the slip velocity R omega - v_long per speed
+            g[:nf], g[nf + j] = -lon[i, fr], arr.R[i]
+            Cs += (k_lat * arr.C_kappa[i] / eps) * np.outer(g, g)
+            Cs[nf + j, nf + j] += k_sat * (arr.N[i] ** 2 * arr.T_f[i] + brake[i]) / options.omega_eps_radps + arr.D[i] * arr.N[i] ** 2
+        M, C = Ms, Cs
+    ev = np.linalg.eigvals(np.linalg.solve(M, C))
     return float(np.max(ev.real))
 
 

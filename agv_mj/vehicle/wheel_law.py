@@ -84,6 +84,36 @@ def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None, mf_C=None, mf_E
     return np.where(mf_C > 0, mf, out)
 
 
+def combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu):
+    """The brush tyre's ground force ``(F_x, F_y)`` [N] under combined slip (friction circle; docs/limits.md).
+
+    Slips ``kappa`` (longitudinal, :func:`slip_ratio`) and ``alpha`` (the slip
+    angle), normalised ``s_x = C_kappa kappa / (3 mu F_z)``, ``s_y = C_alpha alpha / (3 mu F_z)``, ``s = |(s_x, s_y)|``: the
+    resultant is the pure-slip brush curve ``mu F_z (3 s - 3 s^2 + s^3)`` (``mu F_z`` from ``s = 1``: the whole contact slides)
+    along ``(s_x, -s_y)``. Written ``G (s_x, -s_y)`` with ``G = mu F_z (3 - 3 s + s^2)`` below the slide and ``mu F_z / s``
+    beyond, so nothing divides by ``s`` at zero slip. Pure side slip is :func:`lateral_force`'s brush law; slopes ``C_kappa``
+    and ``-C_alpha`` at 0. A wheel without load carries no force.
+    """
+    cap = mu * np.maximum(F_z, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sx = np.where(cap > 0, C_kappa * kappa / (3.0 * cap), 0.0)
+        sy = np.where(cap > 0, C_alpha * alpha / (3.0 * cap), 0.0)
+        sn = np.sqrt(sx * sx + sy * sy)
+        G = np.where(sn < 1.0, cap * (3.0 - 3.0 * sn + sn * sn), cap / np.where(sn < 1.0, 1.0, sn))
+    return G * sx, -G * sy
+
+
+def slip_ratio(omega, v_long, radius, eps, law: str = "compact"):
+    """Longitudinal slip ``kappa = (R omega - v_long) / |v_long|`` (driving positive), ``|.|`` regularised as in the slip angle:
+    exact from ``eps`` on (compact), 0 for a wheel that neither turns nor moves (no creep at rest: nothing pushes)."""
+    return (radius * omega - v_long) / soft_abs(v_long, eps, law)
+
+
+def brake_torque(brake, omega, eps_omega, law: str = "compact"):
+    """The brake's torque on the wheel ``-|T_b| sat(omega)`` [N m] (Coulomb, regularised like the motor's friction)."""
+    return -np.abs(brake) * sat(omega, eps_omega, law)
+
+
 def coulomb_side_force(v_lat, F_z, k_cn, eps, law: str = "compact"):
     """Caster side friction ``-k_cn F_z sat(v_lat)`` [N]: opposes the side slip (docs/model.md, caster side force)."""
     return -k_cn * F_z * sat(v_lat, eps, law)
