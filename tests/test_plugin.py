@@ -34,6 +34,8 @@ CASES = [
     ("four_ds_type_b", MujocoOptions(base="free", load="contact"), ModelOptions(type_b="exact")),
     ("four_ds_brush", MujocoOptions(), ModelOptions()),  # brush tyres on a low-mu floor: the side forces partly saturated
     ("concic3_magic", MujocoOptions(), ModelOptions()),  # Magic Formula tyres, its steering steps at 0.5 s
+    # brush tyres with longitudinal slip, driven and then braked at 0.1 s until the wheels lock; contact loads
+    ("four_ds_slip", MujocoOptions(base="free", load="contact", timestep_s=1e-4), ModelOptions()),  # a step for the brakes
 ]
 
 
@@ -45,6 +47,17 @@ def _spec(name):
     if name == "four_ds_brush":
         spec = load_spec(MODELS / "four_ds.toml")
         return replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=0.05)) for u in spec.units))
+    if name == "four_ds_slip":
+        spec = load_spec(MODELS / "four_ds.toml")
+        units = tuple(replace(u, tyre=BrushTyre(mu=0.1, slip_stiffness_N=5000.0)) for u in spec.units)
+        names = [u.name for u in units]
+        inputs = replace(
+            spec.inputs,
+            current_A={n: Signal.step(0.0, time_s=0.1, before=12.0) for n in names},
+            brake_Nm={n: Signal.step(100.0, time_s=0.1) for n in names},
+            steer_rad={"front_left": Signal.step(0.05, time_s=0.05), "front_right": Signal.step(0.05, time_s=0.05)},
+        )
+        return replace(spec, units=units, inputs=inputs)
     if name != "four_ds_type_b":
         return load_spec(MODELS / f"{name}.toml")
     spec = load_case(MODELS.parent / "compare" / "four_ds_type_b.toml").spec

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agv_mj import engines
 from agv_mj.analytic import point
 from agv_mj.analytic.model import Model
 from agv_mj.analytic.run import simulate
@@ -21,6 +22,12 @@ from agv_mj.vehicle import wheel_law
 from agv_mj.vehicle.load import load_spec
 
 MODELS = Path(__file__).parent.parent / "models"
+
+
+def _mj(**kw):
+    from agv_mj.formats.options import MujocoOptions
+
+    return MujocoOptions(**kw)
 
 
 def slipping(mu=0.1, C_kappa=5000.0, rolling=True, name="four_ds"):
@@ -86,7 +93,7 @@ def test_a_numpy_and_a_compiled_braked_run_agree():
         assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col
 
 
-def _estop(mu):
+def _estop(mu, engine="analytic"):
     """Drive at 12 A for 1.5 s, then currents off and 100 N m brakes on every wheel (enough to lock them)."""
     spec = slipping(mu=mu, rolling=False)
     names = [u.name for u in spec.units]
@@ -94,14 +101,15 @@ def _estop(mu):
         current_A={n: Signal.step(0.0, time_s=1.5, before=12.0) for n in names},
         brake_Nm={n: Signal.step(100.0, time_s=1.5) for n in names},
     )
-    return simulate(spec, sched, duration_s=3.0, output_dt_s=0.005), names
+    return engines.simulate(spec, sched, engine=engine, duration_s=3.0, output_dt_s=0.005), names
 
 
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
 @pytest.mark.parametrize("mu", [0.05, 0.1])
-def test_locked_wheels_stop_in_v0_squared_over_2_mu_g(mu):
+def test_locked_wheels_stop_in_v0_squared_over_2_mu_g(mu, engine):
     """Locked wheels on a flat floor slide at mu g: d = v0^2 / (2 mu g) from the moment they lock (LIMITS.md's known answer;
     the lock-up itself, a few ms while the brake stops the spin, is before it)."""
-    tr, names = _estop(mu)
+    tr, names = _estop(mu, engine)
     t, u, X = tr["time_s"], tr["u_mps"], tr["X_m"]
     R = 0.075
     locked = np.all([np.abs(R * tr[f"{n}.omega_radps"]) < 0.01 * np.abs(u) for n in names], axis=0) & (t > 1.5) & (u > 0.05)
@@ -118,10 +126,11 @@ def test_locked_wheels_stop_in_v0_squared_over_2_mu_g(mu):
     assert t[-1] - t[stop] > 0.5 and np.ptp(X[rest]) < 1e-9 and np.max(np.abs(u[rest])) < 1e-9
 
 
-def test_braked_at_rest_nothing_moves():
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
+def test_braked_at_rest_nothing_moves(engine):
     spec = slipping()
     names = [u.name for u in spec.units]
-    tr = simulate(spec, Schedule(brake_Nm={n: Signal.constant(100.0) for n in names}), duration_s=0.5)
+    tr = engines.simulate(spec, Schedule(brake_Nm={n: Signal.constant(100.0) for n in names}), engine=engine, duration_s=0.5)
     for col in ("X_m", "Y_m", "u_mps", "yaw_rad") + tuple(f"{n}.omega_radps" for n in names):
         assert np.all(tr[col] == 0.0), col
 
@@ -147,10 +156,10 @@ def test_refusals_are_one_line():
     spec = load_spec(MODELS / "four_ds.toml")
     with pytest.raises(SpecError, match=r"inputs.brake_Nm.front_left: names no slipping"):
         prepare(spec).check_schedule(Schedule(brake_Nm={"front_left": Signal.constant(10.0)}))
-    from agv_mj.mujoco.build import build_spec
-
-    with pytest.raises(EngineError, match="analytic engine only"):
-        build_spec(prepare(slipping()))
+    with pytest.raises(EngineError, match="timestep_s = 0.001 s is too long"):
+        engines.simulate(
+            slipping(), Schedule(brake_Nm={"front_left": Signal.constant(500.0)}), engine="mujoco", mujoco=_mj(timestep_s=1e-3)
+        )
     from agv_mj.control.reference import load_path, reference_of
     from agv_mj.control.run import track
 

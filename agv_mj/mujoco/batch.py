@@ -14,6 +14,7 @@ from dataclasses import replace
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import MujocoOptions
 from agv_mj.formats.trace import Trace
+from agv_mj.mujoco.build import resolved
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.vehicle.load import run_inputs
 from agv_mj.vehicle.prepared import prepare
@@ -37,7 +38,7 @@ def simulate_batch(
     runs = [run_inputs(v.spec, s, duration_s) for v, s in zip(vehicles, schedules)]
     for v, (s, _) in zip(vehicles, runs):
         v.check_schedule(s)  # before any model is built
-    sims = [Simulator(v, options=options) for v in vehicles]
+    sims = [Simulator(v, options=resolved(v, options, s)) for v, (s, _) in zip(vehicles, runs)]
     done = [0]
 
     def one(k: int) -> Trace:

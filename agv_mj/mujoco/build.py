@@ -77,11 +77,12 @@ def axis_angle_quat(axis, angle: float) -> np.ndarray:
     return np.array([math.cos(h), *(math.sin(h) * np.asarray(axis, dtype=float))])
 
 
-def resolved(vehicle: PreparedVehicle, options: MujocoOptions) -> MujocoOptions:
-    """``options`` with the time step chosen where none was given: the longest of 0.5 ms, 0.25 ms, ... within the stability limit."""
+def resolved(vehicle: PreparedVehicle, options: MujocoOptions, schedule=None) -> MujocoOptions:
+    """``options`` with the time step chosen where none was given: the longest of 0.5 ms, 0.25 ms, ... within the stability limit
+    (with ``schedule``'s brakes: they damp the spins at rest)."""
     if options.timestep_s is not None:
         return options
-    return replace(options, timestep_s=prepare(vehicle).stable_step(stability.EULER_LIMIT))
+    return replace(options, timestep_s=prepare(vehicle).stable_step(stability.EULER_LIMIT, schedule))
 
 
 # Default classes (MuJoCo Menagerie's convention): visual geoms in group 2, collision geoms in group 3.
@@ -136,11 +137,6 @@ def robot_spec(vehicle: PreparedVehicle, options: MujocoOptions = MujocoOptions(
     vehicle = prepare(vehicle)
     options = resolved(vehicle, options)
     vspec, arr = vehicle.spec, vehicle.arrays
-    if arr.nspin:
-        raise EngineError(
-            f"units {', '.join(vehicle.names[i] for i in arr.spin_idx)}: longitudinal slip (tyre.slip_stiffness_N) and brakes are built "
-            "in the analytic engine only, not yet in MuJoCo's wheel law: run --engine analytic, or leave slip_stiffness_N out"
-        )
     lay = arr.layout
     b = vspec.body
     s = mujoco.MjSpec()
@@ -288,6 +284,11 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bo
         act = s.add_actuator(name=f"{u.name}_drive", target=f"{u.name}_spin", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_motor()
         act.gear = [u.motor.gear_ratio * u.motor.torque_constant_Nm_per_A, 0, 0, 0, 0, 0]
+    if arr.has_spin[i]:  # its brake: a zero-gain actuator on the spin joint whose control (N m) the wheel law applies
+        act = s.add_actuator(name=f"{u.name}_brake", target=f"{u.name}_spin", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_motor()
+        act.gear = [0.0, 0, 0, 0, 0, 0]
+        act.gainprm = [0.0] * len(act.gainprm)
     if u.steered and arr.has_state[i]:
         act = s.add_actuator(name=f"{u.name}_steer", target=f"{u.name}_steer", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=float(arr.kp[i]), kv=float(arr.kv[i]))
@@ -359,8 +360,11 @@ def add_wheel_law_plugin(mspec: mujoco.MjSpec, vehicle: PreparedVehicle, options
     mspec.activate_plugin(plugin.PLUGIN_NAME)
     p = mspec.add_plugin(name=LAW_INSTANCE, plugin_name=plugin.PLUGIN_NAME, active=True)
     p.config = {
-        **{k: " ".join(repr(float(x)) for x in params[k]) for k in ("cornering", "k_cn", "mu", "mf_c", "mf_e", "k1", "k2", "fz")},
+        **{
+            k: " ".join(repr(float(x)) for x in params[k]) for k in ("cornering", "k_cn", "mu", "mf_c", "mf_e", "c_kappa", "k1", "k2", "fz")
+        },
         "tau_slip": repr(float(tau_slip(options))),
+        "omega_eps": repr(float(model.omega_eps_radps)),
         "load": options.load,
         "v_eps": repr(float(model.v_eps_mps)),
         "regularisation": model.regularisation,

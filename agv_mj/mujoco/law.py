@@ -27,7 +27,13 @@ column, docs/model.md). With ``v_P`` the velocity of the fork's point at P and
 * the spin joint's damping ``D`` (the motor's viscous and back-EMF damping,
   which MuJoCo applies implicitly as ``-D omega``) moved to the rolling spin:
   ``-D (h.v_C) / R`` on the spin dof makes it ``-D v_long / R``, so the slip
-  speed the tie needs does not brake the motor.
+  speed the tie needs does not brake the motor;
+* a wheel whose tyre has longitudinal slip (``C_kappa > 0``, docs/limits.md)
+  has no tie: its ground force is the brush tyre's under combined slip, at
+  ``kappa = -(h.v_C) / |h.v_P|`` (:func:`~agv_mj.vehicle.wheel_law.slipping_forces`),
+  its spin damping stays MuJoCo's, and its brake (the control of its
+  ``<unit>_brake`` actuator, a zero-gain actuator on the spin joint: the torque
+  in N m) acts as ``-|T_b| sat(omega)`` on the spin dof.
 
 The force ``F_slip h + F_lat n`` is applied at P on the wheel body, with the
 rolling couple: the wrench is projected on the motion subspaces ``cdof`` of
@@ -149,6 +155,8 @@ class LawConstants:
     k2: np.ndarray
     F_static: np.ndarray
     c_slip: np.ndarray  # longitudinal slip damping k_spin / tau_slip [N s/m]
+    C_kappa: np.ndarray  # longitudinal slip stiffness of a slipping wheel [N], 0: the tie
+    omega_eps: float  # the brakes' regularisation [rad/s]
     tau_slip_s: float
     v_eps: float
     law: str  # the regularisation
@@ -172,6 +180,8 @@ class LawConstants:
             k2=p["k2"],
             F_static=p["fz"],
             c_slip=c_slip,
+            C_kappa=p["c_kappa"],
+            omega_eps=vehicle.model.omega_eps_radps,
             tau_slip_s=p["tau_slip"],
             v_eps=vehicle.model.v_eps_mps,
             law=vehicle.model.regularisation,
@@ -233,6 +243,9 @@ class WheelLaw:
         self.tyre = (c.mu, c.mf_C, c.mf_E, c.F_static)
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
+        self.slipping = c.C_kappa > 0
+        act = lambda s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
+        self.brake_act = np.array([act(f"{u.name}_brake") if self.slipping[i] else -1 for i, u in enumerate(vehicle.spec.units)])
 
     def kinematics(self, d: mujoco.MjData) -> dict:
         """Contact-point quantities of every wheel, arrays ``(n,)`` / ``(n, 3)``."""
@@ -273,6 +286,12 @@ class WheelLaw:
         )
         F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps, law)
         F_slip = -self.c_slip * k["v_slip"]
+        if self.slipping.any():
+            c = self.constants
+            Fx, Fy = wheel_law.slipping_forces(
+                k["v_slip"], k["v_long"], k["v_lat"], alpha, c.C_kappa, self.C_alpha, F_z, c.mu, self.k_cn, eps, law
+            )
+            F_slip, F_lat = np.where(self.slipping, Fx, F_slip), np.where(self.slipping, Fy, F_lat)
         k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy())
         return k
 
@@ -288,8 +307,11 @@ class WheelLaw:
             d.qfrc_passive[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (
                 cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2]
             )
-            # The spin joint's damping moved from the wheel's spin to the rolling spin v_long / R (the plugin's arithmetic).
-            d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
+            if not self.slipping[i]:  # the spin joint's damping moved from the wheel's spin to the rolling spin v_long / R
+                d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
+            elif self.brake_act[i] >= 0:  # the brake on the spin
+                w = d.qvel[ch[0]]
+                d.qfrc_passive[ch[0]] += float(wheel_law.brake_torque(d.ctrl[self.brake_act[i]], w, self.constants.omega_eps, self.law))
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""

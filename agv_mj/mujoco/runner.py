@@ -204,10 +204,15 @@ def trace_from_sensors(
         v_lat, F_z, c.k_cn, eps, law
     )
     heading = np.arctan2(hy, hx) - yaw[:, None]
+    v_slip = hx * vCx + hy * vCy
+    F_long = -c.c_slip * v_slip
+    if np.any(c.C_kappa > 0):  # a slipping wheel's force is its tyre's (the law's)
+        Fx, Fy = wheel_law.slipping_forces(v_slip, v_long, v_lat, alpha, c.C_kappa, c.C_alpha, F_z, c.mu, c.k_cn, eps, law)
+        F_long, F_lat = np.where(c.C_kappa > 0, Fx, F_long), np.where(c.C_kappa > 0, Fy, F_lat)
     per = {
         "slip_rad": alpha,
         "F_lat_N": F_lat,
-        "F_long_N": -c.c_slip * (hx * vCx + hy * vCy),
+        "F_long_N": F_long,
         "F_z_N": F_z,
         "omega_radps": spin,
         "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))),

@@ -89,6 +89,7 @@ class Simulator:
         act = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
         self.drive_act = {u.name: act(f"{u.name}_drive") for u in vspec.units if u.driven}
         self.steer_act = {u.name: act(f"{u.name}_steer") for i, u in enumerate(vspec.units) if u.steered and arr.has_state[i]}
+        self.brake_act = {vspec.units[i].name: act(f"{vspec.units[i].name}_brake") for i in arr.spin_idx}
         self.forks = IdealForks(m, vehicle)
         self._index = {u.name: i for i, u in enumerate(vspec.units)}  # unit name -> its place in per-unit arrays
         jnt = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, s)  # noqa: E731
@@ -146,6 +147,10 @@ class Simulator:
             sig = schedule.steer_rad.get(name)
             if sig is not None:
                 ctrl[:, a] = sig(t)
+        for name, a in self.brake_act.items():
+            sig = schedule.brake_Nm.get(name)
+            if sig is not None:
+                ctrl[:, a] = sig(t)
         ideal = np.zeros((len(t), len(self.forks)))
         for i, name in enumerate(self.forks.names):
             sig = schedule.steer_rad.get(name)
@@ -193,6 +198,10 @@ class Simulator:
         that makes the run meaningless stops it with an error.
         """
         dt = self.model.opt.timestep
+        if self.options.check_step and schedule.brake_Nm:  # brakes damp the spins at rest: the step for their torques
+            problem = self.vehicle.step_problem(dt, stability.EULER_LIMIT, "timestep_s", schedule)
+            if problem:
+                raise EngineError(problem)
         sampling = Sampling(dt=dt, n_out=int(round(duration_s / output_dt_s)), per_out=max(1, int(round(output_dt_s / dt))))
         controls = self.controls(schedule, np.arange(sampling.n_out * sampling.per_out + 1) * dt)
         d = self.initial_data()
@@ -215,7 +224,8 @@ def simulate(
     vehicle = prepare(vehicle)
     schedule, duration_s = run_inputs(vehicle.spec, schedule, duration_s)
     vehicle.check_schedule(schedule)  # the one input check of both engines
-    step = resolved(vehicle, options).timestep_s
+    options = resolved(vehicle, options, schedule)
+    step = options.timestep_s
     problems = run_problems(duration_s, output_dt_s, step, step_divides=True)
     if problems:
         raise EngineError("; ".join(problems))

@@ -16,6 +16,10 @@
 //   spin damping the spin joint's damping D moved to the rolling spin:
 //                -D (slip velocity) / R on the spin dof, so MuJoCo's -D omega
 //                becomes -D v_long / R (the slip no longer brakes the motor)
+//   slipping     a wheel with c_kappa > 0 (longitudinal slip, docs/limits.md): no tie; the brush
+//                tyre's combined-slip force at kappa = -(slip velocity) / |v_long|, MuJoCo's spin
+//                damping as it is, and its brake: the control of a zero-gear actuator on its spin
+//                joint (N m), -|T_b| sat(omega) on the spin dof
 // applied at the contact point, the rim's lowest point (below the wheel centre
 // for an upright wheel, R a_z across for a cambered one), into qfrc_passive.
 //
@@ -46,6 +50,8 @@ static const char kKcn[] = "k_cn";
 static const char kMu[] = "mu";
 static const char kMfC[] = "mf_c";
 static const char kMfE[] = "mf_e";
+static const char kCkappa[] = "c_kappa";
+static const char kOmegaEps[] = "omega_eps";
 static const char kK1[] = "k1";
 static const char kK2[] = "k2";
 static const char kTauSlip[] = "tau_slip";
@@ -54,7 +60,7 @@ static const char kLoad[] = "load";
 static const char kVeps[] = "v_eps";
 static const char kLaw[] = "regularisation";
 
-static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw};
+static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
 // One wheel of an instance.
@@ -65,6 +71,8 @@ typedef struct {
   mjtNum spin_damping;           // the spin joint's damping (motor viscous, back-EMF), from the model
   mjtNum cornering, k_cn, k1, k2, fz;  // from the attributes
   mjtNum mu, mf_C, mf_E;               // the friction-limited tyre (optional attributes): mu 0 linear, mf_c 0 brush
+  mjtNum c_kappa;                      // longitudinal slip stiffness (optional): 0, the tie
+  int brake;                           // a slipping wheel's brake actuator, -1: none
 } Wheel;
 
 // Configuration of one instance, parsed once per model.
@@ -75,7 +83,7 @@ typedef struct {
   int* chain;          // nwheel x nv at most
   int* wheel_of_geom;  // ngeom: the wheel a geom is the collision sphere of, -1 otherwise
   int alloc_nv, alloc_ngeom;  // the sizes the arrays were made for
-  mjtNum v_eps;
+  mjtNum v_eps, omega_eps;
   int contact_load, law;
 } Config;
 
@@ -276,12 +284,16 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
   if (!read_wheel_numbers(m, instance, kCornering, 0, c, offsetof(Wheel, cornering), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kKcn, 0, c, offsetof(Wheel, k_cn), msg)) return 0;
   // The tyre attributes are optional (models written before them): absent, every tyre is linear (mu 0) or brush (mf_c 0).
-  const char* const tyre[] = {kMu, kMfC, kMfE};
-  const size_t at[] = {offsetof(Wheel, mu), offsetof(Wheel, mf_C), offsetof(Wheel, mf_E)};
-  for (int k = 0; k < 3; k++) {
+  const char* const tyre[] = {kMu, kMfC, kMfE, kCkappa};
+  const size_t at[] = {offsetof(Wheel, mu), offsetof(Wheel, mf_C), offsetof(Wheel, mf_E), offsetof(Wheel, c_kappa)};
+  for (int k = 0; k < 4; k++) {
     const char* v = mj_getPluginConfig(m, instance, tyre[k]);
     if (v && v[0] && !read_wheel_numbers(m, instance, tyre[k], k == 2 ? -INFINITY : 0, c, at[k], msg)) return 0;
   }
+  int slipping = 0;
+  for (int i = 0; i < c->nwheel; i++) slipping |= c->wheel[i].c_kappa > 0;
+  c->omega_eps = 0;
+  if (slipping && !read_number(m, instance, kOmegaEps, 0, 1, &c->omega_eps, msg)) return 0;
   if (!read_wheel_numbers(m, instance, kK1, 0, c, offsetof(Wheel, k1), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kK2, 0, c, offsetof(Wheel, k2), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kFz, 0, c, offsetof(Wheel, fz), msg)) return 0;
@@ -300,6 +312,9 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
     w->chain_len = dof_chain(m, w->body, c->chain + used);
     used += w->chain_len;
     c->wheel_of_geom[w->geom] = i;
+    w->brake = -1;  // a slipping wheel's brake: the actuator on its spin joint with gear 0 (it applies no force itself)
+    for (int a = 0; a < m->nu && w->c_kappa > 0; a++)
+      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == m->body_jntadr[w->body] && m->actuator_gear[6 * a] == 0) w->brake = a;
   }
   return 1;
 }
@@ -343,6 +358,7 @@ static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance
     memcpy(c->wheel_of_geom, s->wheel_of_geom, sizeof(int) * (m->ngeom > 0 ? m->ngeom : 1));
     c->model = s->model;
     c->v_eps = s->v_eps;
+    c->omega_eps = s->omega_eps;
     c->contact_load = s->contact_load;
     c->law = s->law;
   } else if (c) {
@@ -424,9 +440,16 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     // The shared side-force law; a wheel without cornering stiffness (a Coulomb caster) skips
     // its slip angle, whose term is then 0 (the same force, up to the sign of a zero).
     const mjtNum alpha = wh->cornering != 0 ? agv_slip_angle(v_long, v_lat, eps, c->law) : 0.0;
-    const mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, wh->mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
+    mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, wh->mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
     const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
-    const mjtNum F_slip = -wh->c_slip * v_slip;
+    mjtNum F_slip = -wh->c_slip * v_slip;
+    const int slipping = wh->c_kappa > 0;
+    if (slipping) {  // the brush tyre under combined slip (vehicle/wheel_law.py slipping_forces)
+      mjtNum Fx, Fy;
+      agv_combined_brush(-v_slip / agv_soft_abs(v_long, eps, c->law), alpha, wh->c_kappa, wh->cornering, Fz, wh->mu, &Fx, &Fy);
+      F_slip = Fx;
+      F_lat = Fy + -wh->k_cn * Fz * agv_sat(v_lat, eps, c->law);
+    }
     mjtNum force[3], torque[3];
     for (int k = 0; k < 3; k++) {
       force[k] = F_slip * h[k] + F_lat * n[k];
@@ -445,7 +468,11 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     }
     // The spin joint's damping (MuJoCo's, implicit) acts at the wheel's spin; move it to the rolling spin
     // v_long / R, so that the slip speed the tie needs does not brake the motor: -D omega + D (omega - v_long / R).
-    d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
+    if (!slipping) {
+      d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
+    } else if (wh->brake >= 0) {  // a slipping wheel's brake on its spin
+      d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake], d->qvel[chain[0]], c->omega_eps, c->law);
+    }
   }
 }
 

@@ -87,6 +87,7 @@ class PreparedVehicle:
             "mu": a.mu,
             "mf_c": a.mf_C,
             "mf_e": a.mf_E,
+            "c_kappa": a.C_kappa,
             "k1": a.k1,
             "k2": a.k2,
             "fz": a.F_static,

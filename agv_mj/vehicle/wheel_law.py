@@ -109,6 +109,14 @@ def slip_ratio(omega, v_long, radius, eps, law: str = "compact"):
     return (radius * omega - v_long) / soft_abs(v_long, eps, law)
 
 
+def slipping_forces(v_slip, v_long, v_lat, alpha, C_kappa, C_alpha, F_z, mu, k_cn, eps, law: str = "compact"):
+    """``(F_long, F_lat)`` [N] of a slipping wheel from the slip velocity of its contact's material point ``v_slip = v_long - R omega``
+    (MuJoCo's wheel law and its trace): the brush law at ``kappa = -v_slip / |v_long|``, plus Coulomb side friction."""
+    kappa = -v_slip / soft_abs(v_long, eps, law)
+    F_x, F_y = combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu)
+    return F_x, F_y + coulomb_side_force(v_lat, F_z, k_cn, eps, law)
+
+
 def brake_torque(brake, omega, eps_omega, law: str = "compact"):
     """The brake's torque on the wheel ``-|T_b| sat(omega)`` [N m] (Coulomb, regularised like the motor's friction)."""
     return -np.abs(brake) * sat(omega, eps_omega, law)
