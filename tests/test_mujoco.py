@@ -217,7 +217,9 @@ def test_mjcf_loads_in_stock_mujoco(tmp_path):
     text = out.read_text()
     assert "agv-mj wheel force law" in text and "plugin" not in text.split("-->")[1]
     m = mujoco.MjModel.from_xml_path(str(out))
-    assert m.nu == 4
+    units = [u.name for u in load_spec(MODELS[1]).units]
+    brakes = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(m.nu) if m.actuator_gear[a, 0] == 0}
+    assert brakes == {f"{u}_brake" for u in units} and m.nu == 4 + len(units)  # the drives and steering, and a brake per wheel
     # Steering limits survive the XML round trip in radians.
     j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "front_steer")
     np.testing.assert_allclose(m.jnt_range[j], [-1.5708, 1.5708])

@@ -154,8 +154,8 @@ def test_refusals_are_one_line():
     from agv_mj.vehicle.prepared import prepare
 
     spec = load_spec(MODELS / "four_ds.toml")
-    with pytest.raises(SpecError, match=r"inputs.brake_Nm.front_left: names no slipping"):
-        prepare(spec).check_schedule(Schedule(brake_Nm={"front_left": Signal.constant(10.0)}))
+    with pytest.raises(SpecError, match=r"inputs.brake_Nm.front_lft: names no wheel unit.*did you mean 'front_left'"):
+        prepare(spec).check_schedule(Schedule(brake_Nm={"front_lft": Signal.constant(10.0)}))
     with pytest.raises(EngineError, match="timestep_s = 0.001 s is too long"):
         engines.simulate(
             slipping(), Schedule(brake_Nm={"front_left": Signal.constant(500.0)}), engine="mujoco", mujoco=_mj(timestep_s=1e-3)

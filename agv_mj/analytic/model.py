@@ -142,16 +142,21 @@ class Model:
             0.0,
         )
         tau = wheel_law.servo_torque(a.effective_steer(steer), w["psi"], w["psidot"], a.kp, a.kv, a.tau_max)
+        if brake is not None:  # a rolling wheel's brake: its torque over R at the contact (a slipping wheel's acts on its spin, below)
+            F_drive = F_drive + np.where(a.has_spin, 0.0, wheel_law.brake_torque(brake, omega, self.opt.omega_eps_radps, law) / a.R)
         out = dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current, tau=tau)
         if self.nspin:
             kappa = np.where(a.has_spin, wheel_law.slip_ratio(omega, w["v_long"], a.R, eps, law), 0.0)
             F_x, F_y = wheel_law.combined_brush(kappa, alpha, a.C_kappa, a.C_alpha, F_z, a.mu)
-            torque = F_drive * a.R - a.R * F_x
+            # The spin's torques: the motor's, the tyre's, the rolling resistance's couple R F_roll (it acts on the wheel: a locked
+            # wheel's brake takes it, as MuJoCo's), the brake's.
+            torque = out["F_drive"] * a.R - a.R * F_x + a.R * F_roll
             if brake is not None:
                 torque = torque + wheel_law.brake_torque(brake, omega, self.opt.omega_eps_radps, law)
             hs = a.has_spin
             out.update(
                 kappa=kappa,
+                F_roll=np.where(hs, 0.0, F_roll),  # on the vehicle: through the tyre
                 F_n=np.where(hs, F_y + wheel_law.coulomb_side_force(w["v_lat"], F_z, a.k_cn, eps, law), F_n),
                 F_drive=np.where(hs, F_x, F_drive),  # the force the wheel's drive puts on the vehicle: the tyre's
                 spin_dot=(torque / np.where(hs, a.J_spin, 1.0))[:, a.spin_idx],

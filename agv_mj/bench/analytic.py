@@ -34,7 +34,8 @@ from agv_mj.vehicle.load import load_spec
 
 TARGET_SINGLE = 1.0  # compiled RK4 step / MuJoCo-with-plugin step
 TARGET_BATCH = 0.25  # compiled per vehicle-step in a batch / bare MuJoCo step
-DEFAULT_FILES = (str(MODELS / "concic3.toml"), str(MODELS / "six_wheel_agv.toml"))
+# CONCIC-3, the six-wheel AGV, and the limits cases' vehicle (wheel-spin states, friction-limited tyres; docs/limits.md).
+DEFAULT_FILES = (str(MODELS / "concic3.toml"), str(MODELS / "six_wheel_agv.toml"), str(MODELS / "limits" / "four_ds_slip.toml"))
 
 _FIRST_RUN = """
 import time; t0 = time.perf_counter()

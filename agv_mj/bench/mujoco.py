@@ -113,14 +113,15 @@ def same_state_costs(spec, bare_sim: Simulator, plug_sim: Simulator, *, nstart: 
     return {"bare": float(np.median(times[0])), "plugin": float(np.median(times[1]))}
 
 
-def mujoco_models(*, steps: int = 10000) -> dict:
+def mujoco_models(*, steps: int = 10000, models=None) -> dict:
     """Per-step cost of each shipped model: bare, Python wheel law, native plugin.
 
     The plugin's target (at most 1.10 times the bare step) is judged from the
     same states (:func:`same_state_costs`); the free-running columns show what
     each model costs on its own trajectory.
     """
-    models = sorted(MODELS.glob("*.toml"))
+    # The shipped models and the limits cases' (friction-limited tyres that slip, brakes: docs/limits.md).
+    models = models or [*sorted(MODELS.glob("*.toml")), *sorted((MODELS / "limits").glob("*.toml"))]
     out = {}
     print(f"MuJoCo {mujoco.__version__}, {steps} steps per free-running measurement, one run (medians of interleaved rounds)")
     print(

@@ -15,39 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
-from agv_mj.formats.files import atomic_write
+from agv_mj.compare.figure_kit import _panels, _save
+from agv_mj.compare.limits_figures import write_limits
 
 CASES = Path(__file__).resolve().parent.parent.parent / "compare"
 CURRENT_RUNS = (("i1p5", "1.5 A"), ("i1p75", "1.75 A"), ("i2p5", "2.5 A"), ("", "4 A"))
 COLOURS = ("tab:purple", "tab:green", "tab:orange", "tab:blue")
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight", format=path.suffix.lstrip(".") or "png"))
-    _plt().close(fig)
-    return path
-
-
 def _engines(ax, t, a, m, label="", colour="tab:blue"):
     ax.plot(t, a, color=colour, lw=1.6, label=f"{label} analytic".strip())
     ax.plot(t, m, color=colour, lw=1.0, ls="--", label=f"{label} MuJoCo".strip())
-
-
-def _panels(title, n, ncol=2):
-    plt = _plt()
-    nrow = -(-n // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 3.0 * nrow), squeeze=False, layout="constrained")
-    fig.suptitle(title, fontsize=11)
-    return fig, list(axes.flat)
 
 
 def _unit_panels(result, column, ylabel, title, path, units=("rear", "front", "left_caster", "right_caster"), window=None):
@@ -337,4 +315,5 @@ def write_all(out: str | Path) -> list[Path]:
         regularisation_bias(out / "regularisation_bias.png"),
         roll_figure(roll, out / "six_wheel_roll.png"),
         type_b_figure(type_b, out / "four_ds_type_b.png"),
+        *write_limits(out, case_result, CASES),
     ]

@@ -204,7 +204,7 @@ class Schedule:
     voltage_V: Mapping[str, AnySignal] = decl({}, doc="Motor voltage per driven unit name (needs back-EMF data).")
     steer_rad: Mapping[str, AnySignal] = decl({}, doc="Steering angle per steered unit name.")
     brake_Nm: Mapping[str, AnySignal] = decl(
-        {}, doc="Brake torque on the wheel per unit name (N m, its magnitude; the unit's tyre needs slip_stiffness_N)."
+        {}, doc="Brake torque on the wheel per unit name (N m, its magnitude; friction-limited where the tyre has slip_stiffness_N)."
     )
 
     def __post_init__(self):

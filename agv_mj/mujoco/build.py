@@ -284,11 +284,11 @@ def _add_unit(s: mujoco.MjSpec, chassis, u, i: int, arr: VehicleArrays, free: bo
         act = s.add_actuator(name=f"{u.name}_drive", target=f"{u.name}_spin", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_motor()
         act.gear = [u.motor.gear_ratio * u.motor.torque_constant_Nm_per_A, 0, 0, 0, 0, 0]
-    if arr.has_spin[i]:  # its brake: a zero-gain actuator on the spin joint whose control (N m) the wheel law applies
-        act = s.add_actuator(name=f"{u.name}_brake", target=f"{u.name}_spin", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        act.set_to_motor()
-        act.gear = [0.0, 0, 0, 0, 0, 0]
-        act.gainprm = [0.0] * len(act.gainprm)
+    # Its brake: a zero-gear actuator on the spin joint (it applies nothing itself) whose control, the torque in N m, the wheel law
+    # applies as -|T_b| sat(omega).
+    act = s.add_actuator(name=f"{u.name}_brake", target=f"{u.name}_spin", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    act.set_to_motor()
+    act.gear = [0.0, 0, 0, 0, 0, 0]
     if u.steered and arr.has_state[i]:
         act = s.add_actuator(name=f"{u.name}_steer", target=f"{u.name}_steer", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=float(arr.kp[i]), kv=float(arr.kv[i]))

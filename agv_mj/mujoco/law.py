@@ -31,9 +31,10 @@ column, docs/model.md). With ``v_P`` the velocity of the fork's point at P and
 * a wheel whose tyre has longitudinal slip (``C_kappa > 0``, docs/limits.md)
   has no tie: its ground force is the brush tyre's under combined slip, at
   ``kappa = -(h.v_C) / |h.v_P|`` (:func:`~agv_mj.vehicle.wheel_law.slipping_forces`),
-  its spin damping stays MuJoCo's, and its brake (the control of its
-  ``<unit>_brake`` actuator, a zero-gain actuator on the spin joint: the torque
-  in N m) acts as ``-|T_b| sat(omega)`` on the spin dof.
+  its spin damping stays MuJoCo's;
+* every wheel's brake (the control of its ``<unit>_brake`` actuator, a
+  zero-gear actuator on the spin joint: the torque in N m) acts as
+  ``-|T_b| sat(omega)`` on the spin dof.
 
 The force ``F_slip h + F_lat n`` is applied at P on the wheel body, with the
 rolling couple: the wrench is projected on the motion subspaces ``cdof`` of
@@ -245,7 +246,7 @@ class WheelLaw:
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
         self.slipping = c.C_kappa > 0
         act = lambda s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
-        self.brake_act = np.array([act(f"{u.name}_brake") if self.slipping[i] else -1 for i, u in enumerate(vehicle.spec.units)])
+        self.brake_act = np.array([act(f"{u.name}_brake") for u in vehicle.spec.units])
 
     def kinematics(self, d: mujoco.MjData) -> dict:
         """Contact-point quantities of every wheel, arrays ``(n,)`` / ``(n, 3)``."""
@@ -309,7 +310,7 @@ class WheelLaw:
             )
             if not self.slipping[i]:  # the spin joint's damping moved from the wheel's spin to the rolling spin v_long / R
                 d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
-            elif self.brake_act[i] >= 0:  # the brake on the spin
+            if self.brake_act[i] >= 0:  # the brake on the spin (a rolling wheel's reaches the ground through the tie)
                 w = d.qvel[ch[0]]
                 d.qfrc_passive[ch[0]] += float(wheel_law.brake_torque(d.ctrl[self.brake_act[i]], w, self.constants.omega_eps, self.law))
 

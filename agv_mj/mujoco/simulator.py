@@ -89,7 +89,7 @@ class Simulator:
         act = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
         self.drive_act = {u.name: act(f"{u.name}_drive") for u in vspec.units if u.driven}
         self.steer_act = {u.name: act(f"{u.name}_steer") for i, u in enumerate(vspec.units) if u.steered and arr.has_state[i]}
-        self.brake_act = {vspec.units[i].name: act(f"{vspec.units[i].name}_brake") for i in arr.spin_idx}
+        self.brake_act = {u.name: act(f"{u.name}_brake") for u in vspec.units}
         self.forks = IdealForks(m, vehicle)
         self._index = {u.name: i for i, u in enumerate(vspec.units)}  # unit name -> its place in per-unit arrays
         jnt = lambda s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, s)  # noqa: E731

@@ -333,21 +333,23 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     const double speed = sqrt(vx * vx + vy * vy);
     const double alpha = agv_slip_angle(v_long, v_lat, eps, law);
     double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], m->mu[i], m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
-    const double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
+    double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
     const int sc = spin_col[i];
     const double omega = sc >= 0 ? q[sc] : v_long / m->R[i];
     double current = current_in[i];
     if (use_voltage[i]) current = agv_voltage_to_current(voltage[i], omega, m->N[i], m->k_e[i], m->R_a[i]);
     double F_drive = m->is_driven[i] ? agv_motor_force(current, omega, m->R[i], m->K_T[i], m->N[i], m->D[i], m->T_f[i], m->omega_eps, law) : 0.0;
+    if (brake && sc < 0) F_drive = F_drive + agv_brake_torque(brake[i], omega, m->omega_eps, law) / m->R[i];  // at the contact
     if (sc >= 0) {  // a slipping wheel: the tyre's force on the vehicle, the motor and brake on the spin (vehicle/wheel_law.py)
       double Fx, Fy;
       const double kappa = agv_slip_ratio(omega, v_long, m->R[i], eps, law);
       agv_combined_brush(kappa, alpha, m->C_kappa[i], m->C_alpha[i], Fz[i], m->mu[i], &Fx, &Fy);
-      double torque = F_drive * m->R[i] - m->R[i] * Fx;
+      double torque = F_drive * m->R[i] - m->R[i] * Fx + m->R[i] * F_roll;  // the rolling couple acts on the wheel (as MuJoCo's)
       if (brake) torque = torque + agv_brake_torque(brake[i], omega, m->omega_eps, law);
       if (spin_dot) spin_dot[sc - AGV_NBODY - 2 * m->nsw] = torque / m->J_spin[i];
       F_n = Fy + -m->k_cn[i] * Fz[i] * agv_sat(v_lat, eps, law);
       F_drive = Fx;
+      F_roll = 0.0;
     }
     // Velocity part of the wheel centre's acceleration and of the spin rate's rate.
     const double spin = 2.0 * r * pd + pd * pd;

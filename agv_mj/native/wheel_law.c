@@ -18,8 +18,9 @@
 //                becomes -D v_long / R (the slip no longer brakes the motor)
 //   slipping     a wheel with c_kappa > 0 (longitudinal slip, docs/limits.md): no tie; the brush
 //                tyre's combined-slip force at kappa = -(slip velocity) / |v_long|, MuJoCo's spin
-//                damping as it is, and its brake: the control of a zero-gear actuator on its spin
-//                joint (N m), -|T_b| sat(omega) on the spin dof
+//                damping as it is
+//   brake        the control of a zero-gear actuator on the spin joint (N m): -|T_b| sat(omega)
+//                on the spin dof
 // applied at the contact point, the rim's lowest point (below the wheel centre
 // for an upright wheel, R a_z across for a cambered one), into qfrc_passive.
 //
@@ -290,10 +291,10 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
     const char* v = mj_getPluginConfig(m, instance, tyre[k]);
     if (v && v[0] && !read_wheel_numbers(m, instance, tyre[k], k == 2 ? -INFINITY : 0, c, at[k], msg)) return 0;
   }
-  int slipping = 0;
-  for (int i = 0; i < c->nwheel; i++) slipping |= c->wheel[i].c_kappa > 0;
+  // The brakes' regularisation (optional: models written before it have no brakes).
   c->omega_eps = 0;
-  if (slipping && !read_number(m, instance, kOmegaEps, 0, 1, &c->omega_eps, msg)) return 0;
+  const char* oe = mj_getPluginConfig(m, instance, kOmegaEps);
+  if (oe && oe[0] && !read_number(m, instance, kOmegaEps, 0, 1, &c->omega_eps, msg)) return 0;
   if (!read_wheel_numbers(m, instance, kK1, 0, c, offsetof(Wheel, k1), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kK2, 0, c, offsetof(Wheel, k2), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kFz, 0, c, offsetof(Wheel, fz), msg)) return 0;
@@ -312,9 +313,13 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
     w->chain_len = dof_chain(m, w->body, c->chain + used);
     used += w->chain_len;
     c->wheel_of_geom[w->geom] = i;
-    w->brake = -1;  // a slipping wheel's brake: the actuator on its spin joint with gear 0 (it applies no force itself)
-    for (int a = 0; a < m->nu && w->c_kappa > 0; a++)
+    w->brake = -1;  // the wheel's brake: the actuator on its spin joint with gear 0 (it applies no force itself)
+    for (int a = 0; a < m->nu; a++)
       if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == m->body_jntadr[w->body] && m->actuator_gear[6 * a] == 0) w->brake = a;
+    if (w->brake >= 0 && !(c->omega_eps > 0)) {
+      snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' is missing: the wheels have brakes (zero-gear actuators on their spin joints); give the brakes' regularisation in rad/s, e.g. 0.5", PLUGIN_NAME, kOmegaEps);
+      return 0;
+    }
   }
   return 1;
 }
@@ -468,11 +473,9 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     }
     // The spin joint's damping (MuJoCo's, implicit) acts at the wheel's spin; move it to the rolling spin
     // v_long / R, so that the slip speed the tie needs does not brake the motor: -D omega + D (omega - v_long / R).
-    if (!slipping) {
-      d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
-    } else if (wh->brake >= 0) {  // a slipping wheel's brake on its spin
-      d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake], d->qvel[chain[0]], c->omega_eps, c->law);
-    }
+    if (!slipping) d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
+    // The brake on the spin (a rolling wheel's reaches the ground through the tie).
+    if (wh->brake >= 0) d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake], d->qvel[chain[0]], c->omega_eps, c->law);
   }
 }
 

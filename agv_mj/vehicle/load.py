@@ -18,7 +18,6 @@ from pathlib import Path
 
 from agv_mj.errors import Problem, SpecError
 from agv_mj.formats.files import read_toml
-from agv_mj.formats.forces import has_slip
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.formats.vehicle import GRAVITY_MPS2, Unit, VehicleSpec
@@ -127,12 +126,12 @@ def check_inputs_for(spec: VehicleSpec, schedule: Schedule, file: str, prefix: s
     by_name = {u.name: u for u in spec.units}
     driven = [u.name for u in spec.units if u.driven]
     steered = [u.name for u in spec.units if u.steered]
-    slipping = [u.name for u in spec.units if has_slip(u.tyre)]
+    wheels = [u.name for u in spec.units]
     for group, allowed, what in (
         ("current_A", driven, "driven"),
         ("voltage_V", driven, "driven"),
         ("steer_rad", steered, "steered"),
-        ("brake_Nm", slipping, "slipping (tyre.slip_stiffness_N)"),
+        ("brake_Nm", wheels, "wheel"),
     ):
         for name in getattr(schedule, group):
             path = f"{prefix}.{group}.{name}"

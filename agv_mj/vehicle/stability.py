@@ -40,7 +40,9 @@ def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None, brake
     k_lat, k_sat = wheel_law.rest_slopes(options.regularisation)
     Fz = arr.F_static
     c_lat = (k_lat * arr.C_alpha + k_sat * arr.k_cn * Fz) / eps
-    friction = np.where(arr.has_spin, 0.0, (arr.N / arr.R) ** 2 * arr.T_f / options.omega_eps_radps)  # a spin state's is on it
+    brake = np.zeros(arr.n) if brake_peak_Nm is None else np.abs(np.asarray(brake_peak_Nm, dtype=float))
+    # A rolling wheel's motor friction and brake act at the contact; a spin state's on the spin (below).
+    friction = np.where(arr.has_spin, 0.0, ((arr.N / arr.R) ** 2 * arr.T_f + brake / arr.R**2) / options.omega_eps_radps)
     c_lon = k_sat * (arr.k1 * Fz / eps + friction)
     C = np.einsum("n,ni,nj->ij", c_lat, lat, lat) + np.einsum("n,ni,nj->ij", c_lon, lon, lon)
     for j, i in enumerate(arr.sw_idx):
@@ -52,7 +54,6 @@ def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None, brake
         nf, m = len(fr), arr.nspin
         Ms, Cs = np.zeros((nf + m, nf + m)), np.zeros((nf + m, nf + m))
         Ms[:nf, :nf], Cs[:nf, :nf] = M, C
-        brake = np.zeros(arr.n) if brake_peak_Nm is None else np.abs(np.asarray(brake_peak_Nm, dtype=float))
         for j, i in enumerate(arr.spin_idx):
             Ms[nf + j, nf + j] = arr.J_spin[i]
             g = np.zeros(nf + m)  # the slip velocity R omega - v_long per speed
