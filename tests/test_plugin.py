@@ -36,6 +36,9 @@ CASES = [
     ("concic3_magic", MujocoOptions(), ModelOptions()),  # Magic Formula tyres, its steering steps at 0.5 s
     # brush tyres with longitudinal slip, driven and then braked at 0.1 s until the wheels lock; contact loads
     ("four_ds_slip", MujocoOptions(base="free", load="contact", timestep_s=1e-4), ModelOptions()),  # a step for the brakes
+    # the same on a patched floor: the left wheels on a wet strip (mu 0.02), the right rear on a patch of 0.3, the right front
+    # on its own 0.1
+    ("four_ds_split_mu", MujocoOptions(timestep_s=1e-4), ModelOptions()),
 ]
 
 
@@ -47,6 +50,12 @@ def _spec(name):
     if name == "four_ds_brush":
         spec = load_spec(MODELS / "four_ds.toml")
         return replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=0.05)) for u in spec.units))
+    if name == "four_ds_split_mu":
+        from agv_mj.formats.forces import Floor, FloorPatch
+
+        spec = _spec("four_ds_slip")
+        patches = (FloorPatch(x_m=(-1.0, 9.0), y_m=(0.0, 2.0), mu=0.02), FloorPatch(x_m=(-1.0, 0.1), y_m=(-2.0, 0.0), mu=0.3))
+        return replace(spec, floor=Floor(patches=patches))
     if name == "four_ds_slip":
         spec = load_spec(MODELS / "four_ds.toml")
         units = tuple(replace(u, tyre=BrushTyre(mu=0.1, slip_stiffness_N=5000.0)) for u in spec.units)

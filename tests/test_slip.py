@@ -165,3 +165,94 @@ def test_refusals_are_one_line():
 
     with pytest.raises(EngineError, match="slip_stiffness_N out to track"):
         track(slipping(), reference_of(load_path(MODELS.parent / "paths" / "circle_2m.toml"), 0.1), "analytic")
+
+
+# ------------------------------------------------------------------ floor patches
+
+
+def _on_floor(spec, *patches):
+    from agv_mj.formats.forces import Floor, FloorPatch
+
+    return replace(spec, floor=Floor(patches=tuple(FloorPatch(x_m=x, y_m=y, mu=m) for x, y, m in patches)))
+
+
+def test_numpy_and_compiled_agree_on_a_patched_floor():
+    """Random poses put the contact points on and off two patches (split-mu): the twins agree to 1e-12."""
+    model = Model(_on_floor(slipping(mu=0.5), ((-1.0, 1.0), (0.0, 1.0), 0.1), ((-1.0, 0.2), (-1.0, 0.0), 0.02)))
+    cm = model.compiled
+    rng = np.random.default_rng(5)
+    hits = set()
+    for k in range(60):
+        q = rng.normal(size=model.nstate) * np.r_[0.6, 0.6, 1.5, 0, 1.0, 0.3, 0, 0.5, 15 * np.ones(4)]
+        steer, cur, brake = rng.uniform(-0.5, 0.5, 4), rng.normal(size=4) * 4, np.abs(rng.normal(size=4)) * 20
+        ref = model.rhs(q[None], steer[None], cur[None], None, None, brake[None])[0]
+        got = point.rhs(cm, q, steer, cur, None, brake)
+        scale = np.maximum(np.abs(ref), 1e-3 * np.max(np.abs(ref)) + 1e-300)
+        assert np.all(np.abs(ref - got) <= 1e-12 * scale), k
+        hits.update(np.round(model.wheels(q[None], steer[None])["mu"][0], 3).tolist())
+    assert hits == {0.5, 0.1, 0.02}  # every floor was under some wheel
+
+
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
+def test_locked_wheels_on_a_patch_stop_in_its_mu(engine):
+    """The e-stop of a dry-floor tyre (mu 0.5) on a wet patch (mu 0.1) that covers the braking zone: v0^2 / (2 mu_patch g)."""
+    spec = _on_floor(slipping(mu=0.5, rolling=False), ((0.1, 50.0), (-5.0, 5.0), 0.1))
+    names = [u.name for u in spec.units]
+    sched = Schedule(
+        current_A={n: Signal.step(0.0, time_s=1.5, before=12.0) for n in names}, brake_Nm={n: Signal.step(100.0, time_s=1.5) for n in names}
+    )
+    tr = engines.simulate(spec, sched, engine=engine, duration_s=3.0, output_dt_s=0.005)
+    t, u, X = tr["time_s"], tr["u_mps"], tr["X_m"]
+    assert X[t <= 1.5][-1] - 0.39 > 0.1  # the rear wheels too are on the patch when the brakes go on
+    locked = np.all([np.abs(0.075 * tr[f"{n}.omega_radps"]) < 0.01 * np.abs(u) for n in names], axis=0) & (t > 1.5) & (u > 0.05)
+    k0 = int(np.flatnonzero(locked)[0])
+    assert X[-1] - X[k0] == pytest.approx(u[k0] ** 2 / (2 * 0.1 * GRAVITY_MPS2), rel=0.005)
+
+
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
+def test_split_mu_braking_yaws_to_the_grippy_side_and_mirrors(engine):
+    """Braking with the left wheels on a wet strip yaws the vehicle to the right (the dry side brakes harder); the strip on the
+    right mirrors the motion (the vehicle is symmetric)."""
+    base = load_spec(MODELS / "limits" / "four_ds_slip.toml")
+    left = engines.simulate(_on_floor(base, ((0.5, 10.0), (0.0, 5.0), 0.1)), engine=engine)
+    right = engines.simulate(_on_floor(base, ((0.5, 10.0), (-5.0, 0.0), 0.1)), engine=engine)
+    straight = engines.simulate(base, engine=engine)
+    assert left["yaw_rad"][-1] < -0.005 and np.max(np.abs(straight["yaw_rad"])) < 1e-12
+    for col in ("yaw_rad", "Y_m", "r_radps", "v_mps"):
+        np.testing.assert_allclose(left[col], -right[col], rtol=1e-9, atol=1e-15, err_msg=col)
+    np.testing.assert_allclose(left["X_m"], right["X_m"], rtol=1e-12)
+
+
+def test_floor_problems_are_one_line_each(tmp_path):
+    from agv_mj.cli import main
+
+    text = (MODELS / "four_ds.toml").read_text()
+    bad = tmp_path / "v.toml"
+    bad.write_text(text + "\n[[floor.patches]]\nx_m = [1.0, 0.0]\ny_m = [0.0, 1.0]\nmu = 0.1\n")
+    assert main(["simulate", str(bad), "-o", str(tmp_path / "r.csv")]) == 2
+    bad.write_text(text + "\n[[floor.patches]]\nx_m = [0.0, 1.0]\ny_m = [0.0, 1.0]\nmu = 0.1\n")
+    assert main(["simulate", str(bad), "-o", str(tmp_path / "r.csv")]) == 2
+    assert not (tmp_path / "r.csv").exists()
+    from agv_mj.control.reference import load_path, reference_of
+    from agv_mj.control.run import track
+
+    with pytest.raises(EngineError, match="leave floor.patches out to track"):
+        track(
+            _on_floor(load_spec(MODELS / "concic3.toml"), ((0.0, 1.0), (0.0, 1.0), 0.1)),
+            reference_of(load_path(MODELS.parent / "paths" / "circle_2m.toml"), 0.1),
+            "analytic",
+        )
+
+
+def test_the_sweeps_stop_distance_is_the_travel_after_the_brakes():
+    """On a straight e-stop the path from the brake onset equals the straight travel X_end - X(t_brake); no brakes: NaN."""
+    from agv_mj.studies.sweep import stop_distance
+
+    tr, names = _estop(0.1)
+    sched = Schedule(brake_Nm={n: Signal.step(100.0, time_s=1.5) for n in names})
+    k = int(np.flatnonzero(tr["time_s"] >= 1.5)[0])
+    assert stop_distance(tr, sched) == pytest.approx(tr["X_m"][-1] - tr["X_m"][k], rel=1e-9)
+    assert math.isnan(stop_distance(tr, Schedule())) and math.isnan(stop_distance(tr, None))
+    weak = Schedule(current_A={n: Signal.constant(12.0) for n in names}, brake_Nm={n: Signal.step(1.0, time_s=0.5) for n in names})
+    still_moving = engines.simulate(slipping(), weak, duration_s=1.0)  # a weak brake against the motors: not a stop
+    assert still_moving["u_mps"][-1] > 0.1 and math.isnan(stop_distance(still_moving, weak))

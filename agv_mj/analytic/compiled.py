@@ -53,6 +53,8 @@ class _Model(C.Structure):
         ("nspin", C.c_int),
         *[(f, _I) for f in ("spin_idx", "has_spin")],
         *[(f, _D) for f in ("C_kappa", "J_spin")],
+        ("npatch", C.c_int),
+        ("patch", _D),
     ]
 
 
@@ -194,6 +196,8 @@ class CompiledModel:
             has_spin=i("has_spin", a.has_spin),
             C_kappa=d("C_kappa", a.C_kappa),
             J_spin=d("J_spin", a.J_spin),
+            npatch=len(a.patches),
+            patch=d("patch", a.patches if len(a.patches) else np.zeros((1, 5))),
         )
         self._keep = keep
         self.nstate = model.nstate

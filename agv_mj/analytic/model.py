@@ -112,6 +112,10 @@ class Model:
         v_long = c * vx + s * vy
         v_lat = -s * vx + c * vy
         out = dict(psi=psi, c=c, s=s, ox=ox, oy=oy, px=px, py=py, v_long=v_long, v_lat=v_lat, speed=np.hypot(vx, vy), psidot=psidot)
+        if len(a.patches):  # the floor's friction at each contact point (its world position)
+            th = q[:, ITH, None]
+            ct, st = np.cos(th), np.sin(th)
+            out["mu"] = wheel_law.floor_mu(q[:, IX, None] + (ct * px - st * py), q[:, IY, None] + (st * px + ct * py), a.mu, a.patches)
         if self.nspin:  # the spin of each slipping wheel (0 elsewhere)
             out["omega"] = np.zeros((B, self.n))
             out["omega"][:, a.spin_idx] = q[:, NBODY + 2 * self.nsw :]
@@ -126,8 +130,9 @@ class Model:
         ``spin_dot`` is its state's derivative."""
         a = self.arr
         eps, law = self.opt.v_eps_mps, self.opt.regularisation
+        mu = w.get("mu", a.mu)  # the floor's where it has patches
         alpha = wheel_law.slip_angle(w["v_long"], w["v_lat"], eps, law)
-        F_n = wheel_law.lateral_force(alpha, a.C_alpha, F_z, a.mu, a.mf_C, a.mf_E, a.F_static) + wheel_law.coulomb_side_force(
+        F_n = wheel_law.lateral_force(alpha, a.C_alpha, F_z, mu, a.mf_C, a.mf_E, a.F_static) + wheel_law.coulomb_side_force(
             w["v_lat"], F_z, a.k_cn, eps, law
         )
         F_roll = wheel_law.rolling_force(w["v_long"], w["speed"], F_z, a.k1, a.k2, eps, law)
@@ -147,7 +152,7 @@ class Model:
         out = dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current, tau=tau)
         if self.nspin:
             kappa = np.where(a.has_spin, wheel_law.slip_ratio(omega, w["v_long"], a.R, eps, law), 0.0)
-            F_x, F_y = wheel_law.combined_brush(kappa, alpha, a.C_kappa, a.C_alpha, F_z, a.mu)
+            F_x, F_y = wheel_law.combined_brush(kappa, alpha, a.C_kappa, a.C_alpha, F_z, mu)
             # The spin's torques: the motor's, the tyre's, the rolling resistance's couple R F_roll (it acts on the wheel: a locked
             # wheel's brake takes it, as MuJoCo's), the brake's.
             torque = out["F_drive"] * a.R - a.R * F_x + a.R * F_roll

@@ -26,9 +26,10 @@ def run(args) -> int:
     from agv_mj.formats.files import atomic_write, check_output, require_outputs
     from agv_mj.formats.validate import did_you_mean
     from agv_mj.studies.closed_loop import TRACK_METRICS
+    from agv_mj.studies.sweep import BRAKE_METRICS
     from agv_mj.studies.sweep import METRICS as OPEN_LOOP
 
-    METRICS = OPEN_LOOP + TRACK_METRICS
+    METRICS = OPEN_LOOP + BRAKE_METRICS + TRACK_METRICS
 
     src = Path(args.results)
     if not src.is_file():

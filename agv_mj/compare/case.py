@@ -57,11 +57,13 @@ def load_case(path: str | Path) -> Case:
     """Read and validate a case file. Raises :class:`SpecError` with every problem."""
     path = Path(path)
     file = str(path)
-    cf = parse(CaseFile, read_toml(path), file)
+    raw = read_toml(path)
+    cf = parse(CaseFile, raw, file)
     model_path = (path.parent / cf.case.model).resolve()
     # The case's DOF is one more field of the vehicle file, so the vehicle is checked at the DOF it runs at.
     overrides = dict(cf.overrides) | ({"dof": cf.case.dof} if cf.case.dof is not None else {})
-    spec = load_spec_with(model_path, overrides, file, f"{file}: case.model")
+    tables = {"floor": raw["floor"]} if cf.floor is not None else None  # the case's floor replaces the vehicle file's
+    spec = load_spec_with(model_path, overrides, file, f"{file}: case.model", tables)
     problems: list[Problem] = []
     schedule = spec.inputs
     if cf.inputs is not None:

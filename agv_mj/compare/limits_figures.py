@@ -146,9 +146,46 @@ def lane_change_figure(result, path: Path) -> Path:
     return _save(fig, path)
 
 
+def split_mu_figure(result, path: Path) -> Path:
+    """The split-mu brake: yaw, lateral drift, and the left and right wheels' braking forces, beside the dry floor's stop."""
+    from agv_mj import engines
+    from agv_mj.formats.forces import Floor
+
+    case = result.case
+    a, m, lin = result.analytic, result.mujoco, linear_run(result)
+    dry = engines.simulate(
+        replace(case.spec, floor=Floor()),
+        case.schedule,
+        engine="analytic",
+        model=case.model,
+        analytic=case.analytic,
+        duration_s=case.duration_s,
+        output_dt_s=case.output_dt_s,
+    )
+    t = a["time_s"]
+    w = (t >= 1.9) & (t <= 2.6)
+    fig, axes = _panels(f"{case.name}: brakes at t = 2 s, left wheels on mu = 0.1, right on mu = 0.5", 4)
+    for ax, col, ylabel in ((axes[0], "yaw_rad", "yaw [rad]"), (axes[1], "u_mps", "speed u [m/s]")):
+        _both(ax, t[w], a[col][w], m[col][w], "split-mu")
+        ax.plot(t[w], dry[col][w], color="tab:green", lw=1.2, label="dry floor (mu 0.5), analytic")
+        ax.plot(t[w], lin[col][w], label="linear tyre (thesis): no friction, no split", **LINEAR)
+        ax.set_ylabel(ylabel)
+    for n, colour in (("front_left", "tab:blue"), ("front_right", "tab:orange")):
+        _both(axes[2], t[w], a[f"{n}.F_long_N"][w], m[f"{n}.F_long_N"][w], n, colour)
+    axes[2].set_ylabel("braking force along the wheel [N]")
+    x0 = float(np.interp(2.0, t, a["X_m"]))
+    ww = t >= 2.0
+    _both(axes[3], a["X_m"][ww] - x0, a["Y_m"][ww] * 1000, m["Y_m"][ww] * 1000, "split-mu", xm=m["X_m"][ww] - x0)
+    axes[3].set_xlabel("travel since the brakes [m]")
+    axes[3].set_ylabel("Y [mm] (left +)")
+    _finish(axes)
+    return _save(fig, path)
+
+
 def write_limits(out: Path, case_result, cases: Path) -> list[Path]:
-    """The three limits figures into ``out``."""
+    """The limits figures into ``out``."""
     return [
+        split_mu_figure(case_result(cases / "limits_split_mu.toml"), out / "limits_split_mu.png"),
         estop_figure(case_result(cases / "limits_estop.toml"), out / "limits_estop.png"),
         circle_figure(case_result(cases / "limits_circle.toml"), out / "limits_circle.png"),
         lane_change_figure(case_result(cases / "limits_lane_change.toml"), out / "limits_lane_change.png"),

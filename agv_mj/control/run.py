@@ -103,6 +103,8 @@ def track(
         raise EngineError(f"loop = {loop!r}: choose one of {', '.join(LOOPS)}")
     check_length(reference, 1.0 / gains.rate_hz)
     vehicle = prepare(vehicle, model)
+    if vehicle.spec.floor.patches:
+        raise EngineError("tracking: the floor's friction patches are not in the tracker's figures yet; leave floor.patches out to track")
     if vehicle.arrays.nspin:
         raise EngineError(
             "tracking: the tracker's inverse dynamics has wheels that roll without slip; leave tyre.slip_stiffness_N out to track"

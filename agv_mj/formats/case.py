@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal, Mapping
 
 from agv_mj.formats.declare import Scalar, decl
+from agv_mj.formats.forces import Floor
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions, RunOptions
 from agv_mj.formats.signals import Schedule
 
@@ -119,6 +120,7 @@ class CaseFile:
     overrides: Mapping[str, Scalar] = decl(
         {}, doc='Changes to the vehicle file: `"units.<name>.<field>" = value` (a path into the file, a unit by name).'
     )
+    floor: Floor | None = decl(None, doc="The floor the case runs on, in place of the vehicle file's (friction patches; docs/limits.md).")
     variants: Mapping[str, Schedule] = decl(
         {}, doc="Further input schedules `[variants.<name>]` run on both engines for claims across runs (`<name>:<column>`)."
     )

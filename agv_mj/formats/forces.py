@@ -76,6 +76,33 @@ SideFriction = register_tagged(
 )
 
 
+@dataclass(frozen=True, kw_only=True)
+class FloorPatch:
+    """A rectangle of floor with its own friction coefficient, in the world frame of the trace (ISO 8855: its X_m, Y_m)."""
+
+    x_m: tuple[float, float] = decl(doc="[X_min, X_max] of the patch [m], the world frame's (the run starts at the origin, heading +X).")
+    y_m: tuple[float, float] = decl(doc="[Y_min, Y_max] of the patch [m] (ISO 8855: Y to the left of the start heading).")
+    mu: float = decl(
+        doc="The friction coefficient of a friction-limited tyre on this patch (0.01 to 5), in place of its tyre.mu.", ge=0.01, le=5.0
+    )
+
+    def check(self):
+        return [
+            ((f,), list(v), "must be [min, max] with min < max")
+            for f, v in (("x_m", self.x_m), ("y_m", self.y_m))
+            if not (len(v) == 2 and v[0] < v[1])
+        ]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Floor:
+    """The floor under a vehicle: patches with their own friction (split-mu, a dusty aisle); elsewhere each tyre's mu."""
+
+    patches: tuple[FloorPatch, ...] = decl(
+        (), doc="Rectangles with their own mu (`[[floor.patches]]`); the first that holds a contact point applies.", max_items=64
+    )
+
+
 def has_slip(tyre) -> bool:
     """Whether the tyre models longitudinal slip (its wheel's spin a state of the analytic engine)."""
     return getattr(tyre, "slip_stiffness_N", None) is not None

@@ -18,7 +18,7 @@ from typing import Annotated, ClassVar, Literal, Mapping
 import numpy as np
 
 from agv_mj.formats.declare import Tagged, Variants, decl, register_tagged
-from agv_mj.formats.forces import CorneringSideFriction, CoulombSideFriction, SideFriction, Tyre  # noqa: F401 (part of the file format)
+from agv_mj.formats.forces import CorneringSideFriction, CoulombSideFriction, Floor, SideFriction, Tyre  # noqa: F401 (the file format)
 from agv_mj.formats.signals import Schedule
 
 MAX_UNITS = 64  # AGV_MAX_UNITS of agv_mj/native/analytic.h
@@ -360,6 +360,7 @@ class VehicleSpec:
         doc="The wheel units (`[[units]]`); at most 64, the compiled engine's limit.", min_items=1, max_items=MAX_UNITS
     )
     load: LoadModel = decl(LoadModel(), doc="Normal loads.")
+    floor: Floor = decl(Floor(), doc="The floor's friction patches (friction-limited tyres; docs/limits.md).")
     inputs: Schedule | None = decl(None, doc="Input schedule: motor currents and steering angles as functions of time.")
     source: str = decl("<memory>", doc="The file the spec was read from.", internal=True)
 

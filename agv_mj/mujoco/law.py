@@ -157,6 +157,7 @@ class LawConstants:
     F_static: np.ndarray
     c_slip: np.ndarray  # longitudinal slip damping k_spin / tau_slip [N s/m]
     C_kappa: np.ndarray  # longitudinal slip stiffness of a slipping wheel [N], 0: the tie
+    patches: np.ndarray  # the floor's patches, rows [X_min, X_max, Y_min, Y_max, mu]
     omega_eps: float  # the brakes' regularisation [rad/s]
     tau_slip_s: float
     v_eps: float
@@ -182,6 +183,7 @@ class LawConstants:
             F_static=p["fz"],
             c_slip=c_slip,
             C_kappa=p["c_kappa"],
+            patches=vehicle.arrays.patches,
             omega_eps=vehicle.model.omega_eps_radps,
             tau_slip_s=p["tau_slip"],
             v_eps=vehicle.model.v_eps_mps,
@@ -245,6 +247,7 @@ class WheelLaw:
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
         self.slipping = c.C_kappa > 0
+        self.patches = c.patches
         act = lambda s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
         self.brake_act = np.array([act(f"{u.name}_brake") for u in vehicle.spec.units])
 
@@ -270,6 +273,7 @@ class WheelLaw:
             h=h,
             n=nvec,
             rP=rB + off,
+            pw=xpos + off,  # the contact point in the world
             cg=cg,
             v_long=h[:, 0] * vP[:, 0] + h[:, 1] * vP[:, 1],
             v_lat=nvec[:, 0] * vP[:, 0] + nvec[:, 1] * vP[:, 1],
@@ -282,7 +286,10 @@ class WheelLaw:
         eps, law = self.v_eps, self.law
         F_z = self.F_z
         alpha = wheel_law.slip_angle(k["v_long"], k["v_lat"], eps, law)
-        F_lat = wheel_law.lateral_force(alpha, self.C_alpha, F_z, *self.tyre) + wheel_law.coulomb_side_force(
+        mu, mf_C, mf_E, F_static = self.tyre
+        if len(self.patches):  # the floor's friction at the contact points
+            mu = wheel_law.floor_mu(k["pw"][:, 0], k["pw"][:, 1], mu, self.patches)
+        F_lat = wheel_law.lateral_force(alpha, self.C_alpha, F_z, mu, mf_C, mf_E, F_static) + wheel_law.coulomb_side_force(
             k["v_lat"], F_z, self.k_cn, eps, law
         )
         F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps, law)
@@ -290,7 +297,7 @@ class WheelLaw:
         if self.slipping.any():
             c = self.constants
             Fx, Fy = wheel_law.slipping_forces(
-                k["v_slip"], k["v_long"], k["v_lat"], alpha, c.C_kappa, self.C_alpha, F_z, c.mu, self.k_cn, eps, law
+                k["v_slip"], k["v_long"], k["v_lat"], alpha, c.C_kappa, self.C_alpha, F_z, mu, self.k_cn, eps, law
             )
             F_slip, F_lat = np.where(self.slipping, Fx, F_slip), np.where(self.slipping, Fy, F_lat)
         k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy())

@@ -200,14 +200,18 @@ def trace_from_sensors(
     v_long, v_lat = hx * vPx + hy * vPy, -hy * vPx + hx * vPy
     law, eps = c.law, c.v_eps
     alpha = wheel_law.slip_angle(v_long, v_lat, eps, law)
-    F_lat = wheel_law.lateral_force(alpha, c.C_alpha, F_z, c.mu, c.mf_C, c.mf_E, c.F_static) + wheel_law.coulomb_side_force(
+    mu = c.mu
+    if len(c.patches):  # the floor's friction at the contact points (the wheel centres' positions plus the law's offset)
+        pos = np.stack([g(f"{u}_pos") for u in names], axis=1)
+        mu = wheel_law.floor_mu(pos[..., 0] + offx, pos[..., 1] + offy, c.mu, c.patches)
+    F_lat = wheel_law.lateral_force(alpha, c.C_alpha, F_z, mu, c.mf_C, c.mf_E, c.F_static) + wheel_law.coulomb_side_force(
         v_lat, F_z, c.k_cn, eps, law
     )
     heading = np.arctan2(hy, hx) - yaw[:, None]
     v_slip = hx * vCx + hy * vCy
     F_long = -c.c_slip * v_slip
     if np.any(c.C_kappa > 0):  # a slipping wheel's force is its tyre's (the law's)
-        Fx, Fy = wheel_law.slipping_forces(v_slip, v_long, v_lat, alpha, c.C_kappa, c.C_alpha, F_z, c.mu, c.k_cn, eps, law)
+        Fx, Fy = wheel_law.slipping_forces(v_slip, v_long, v_lat, alpha, c.C_kappa, c.C_alpha, F_z, mu, c.k_cn, eps, law)
         F_long, F_lat = np.where(c.C_kappa > 0, Fx, F_long), np.where(c.C_kappa > 0, Fy, F_lat)
     per = {
         "slip_rad": alpha,

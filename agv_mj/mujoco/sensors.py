@@ -26,7 +26,8 @@ def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
     ``origin_pos``, ``origin_velocity``, ``origin_rate`` (the body-frame origin,
     world axes), ``chassis_quat``; per unit ``<unit>_linvel``, ``<unit>_angvel``,
     ``<unit>_axis`` (the wheel body's frame: its centre, its spin axle) and
-    ``<unit>_spin`` (the spin joint's rate); ``roll_angle``, ``roll_rate`` at 4 DOF.
+    ``<unit>_spin`` (the spin joint's rate); ``roll_angle``, ``roll_rate`` at 4 DOF; on a floor with patches ``<unit>_pos``
+    (the wheel centre: the contact point's world position, for the floor's friction there).
     """
     T, O = mujoco.mjtSensor, mujoco.mjtObj
     add = lambda name, typ, objtype, obj: s.add_sensor(name=name, type=typ, objtype=objtype, objname=obj)  # noqa: E731
@@ -39,6 +40,8 @@ def add_sensors(s: mujoco.MjSpec, vspec: VehicleSpec, *, roll: bool) -> None:
         add(f"{u.name}_angvel", T.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, f"{u.name}_wheel")
         add(f"{u.name}_axis", T.mjSENS_FRAMEYAXIS, O.mjOBJ_XBODY, f"{u.name}_wheel")
         add(f"{u.name}_spin", T.mjSENS_JOINTVEL, O.mjOBJ_JOINT, f"{u.name}_spin")
+        if vspec.floor.patches:
+            add(f"{u.name}_pos", T.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, f"{u.name}_wheel")
     if roll:
         add("roll_angle", T.mjSENS_JOINTPOS, O.mjOBJ_JOINT, "roll")
         add("roll_rate", T.mjSENS_JOINTVEL, O.mjOBJ_JOINT, "roll")

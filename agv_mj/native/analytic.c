@@ -322,6 +322,7 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
   Partials e;
   for (int i = 0; i < n; i++) spin_col[i] = -1;
   for (int j = 0; j < m->nspin; j++) spin_col[m->spin_idx[j]] = AGV_NBODY + 2 * m->nsw + j;
+  const double cth = m->npatch ? cos(q[ITH]) : 1.0, sth = m->npatch ? sin(q[ITH]) : 0.0;
   memcpy(M, m->M0, sizeof(double) * k * k);
   for (int l = 0; l < k; l++) f[l] = 0.0;
   for (int i = 0; i < n; i++) {
@@ -332,7 +333,10 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     const double v_long = c * vx + s * vy, v_lat = -s * vx + c * vy;
     const double speed = sqrt(vx * vx + vy * vy);
     const double alpha = agv_slip_angle(v_long, v_lat, eps, law);
-    double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], m->mu[i], m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
+    // The floor's friction at the contact point's world position (its patches), else the tyre's.
+    const double mu = m->npatch ? agv_floor_mu(q[IX] + (cth * g->px[i] - sth * g->py[i]), q[IY] + (sth * g->px[i] + cth * g->py[i]), m->mu[i], m->npatch, m->patch)
+                                : m->mu[i];
+    double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], mu, m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
     double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
     const int sc = spin_col[i];
     const double omega = sc >= 0 ? q[sc] : v_long / m->R[i];
@@ -343,7 +347,7 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     if (sc >= 0) {  // a slipping wheel: the tyre's force on the vehicle, the motor and brake on the spin (vehicle/wheel_law.py)
       double Fx, Fy;
       const double kappa = agv_slip_ratio(omega, v_long, m->R[i], eps, law);
-      agv_combined_brush(kappa, alpha, m->C_kappa[i], m->C_alpha[i], Fz[i], m->mu[i], &Fx, &Fy);
+      agv_combined_brush(kappa, alpha, m->C_kappa[i], m->C_alpha[i], Fz[i], mu, &Fx, &Fy);
       double torque = F_drive * m->R[i] - m->R[i] * Fx + m->R[i] * F_roll;  // the rolling couple acts on the wheel (as MuJoCo's)
       if (brake) torque = torque + agv_brake_torque(brake[i], omega, m->omega_eps, law);
       if (spin_dot) spin_dot[sc - AGV_NBODY - 2 * m->nsw] = torque / m->J_spin[i];

@@ -47,6 +47,8 @@ typedef struct {
   int nspin;                             // wheels whose spin is a state (longitudinal slip)
   const int *spin_idx, *has_spin;        // their units; per unit 0/1
   const double *C_kappa, *J_spin;        // longitudinal slip stiffness [N], the spin's inertia with the rotor's [kg m^2]
+  int npatch;                            // the floor's patches: npatch rows [X_min, X_max, Y_min, Y_max, mu] (world frame)
+  const double* patch;
 } agv_model;
 
 // An input signal (agv_mj/formats/signals.py): p holds the shape's numbers.

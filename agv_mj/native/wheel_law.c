@@ -53,6 +53,8 @@ static const char kMfC[] = "mf_c";
 static const char kMfE[] = "mf_e";
 static const char kCkappa[] = "c_kappa";
 static const char kOmegaEps[] = "omega_eps";
+static const char kPatches[] = "patches";
+#define MAX_PATCHES 64
 static const char kK1[] = "k1";
 static const char kK2[] = "k2";
 static const char kTauSlip[] = "tau_slip";
@@ -61,7 +63,7 @@ static const char kLoad[] = "load";
 static const char kVeps[] = "v_eps";
 static const char kLaw[] = "regularisation";
 
-static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps};
+static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps, kPatches};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
 // One wheel of an instance.
@@ -86,6 +88,8 @@ typedef struct {
   int alloc_nv, alloc_ngeom;  // the sizes the arrays were made for
   mjtNum v_eps, omega_eps;
   int contact_load, law;
+  int npatch;                       // the floor's patches (optional attribute): rows X_min X_max Y_min Y_max mu, world frame
+  mjtNum patch[5 * MAX_PATCHES];
 } Config;
 
 typedef struct {
@@ -169,6 +173,39 @@ static int read_wheel_numbers(const mjModel* m, int instance, const char* key, m
              PLUGIN_NAME, key, n, c->nwheel);
     return 0;
   }
+  return 1;
+}
+
+// The floor's patches: 5 numbers each (X_min X_max Y_min Y_max mu), min < max, mu >= 0.01; absent or empty: none.
+static int read_patches(const mjModel* m, int instance, Config* c, Message* msg) {
+  c->npatch = 0;
+  const char* v = mj_getPluginConfig(m, instance, kPatches);
+  if (!v || !v[0]) return 1;
+  const char* p = v;
+  int n = 0, bad = 0;
+  double x, row[5];
+  while (next_number(&p, &x, &bad)) {
+    if (bad) {
+      snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s': value %d is not a finite number", PLUGIN_NAME, kPatches, n + 1);
+      return 0;
+    }
+    if (n >= 5 * MAX_PATCHES) {
+      snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' has more than %d patches", PLUGIN_NAME, kPatches, MAX_PATCHES);
+      return 0;
+    }
+    row[n % 5] = x;
+    c->patch[n] = x;
+    n++;
+    if (n % 5 == 0 && !(row[0] < row[1] && row[2] < row[3] && row[4] >= 0.01)) {
+      snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s': patch %d is not X_min < X_max, Y_min < Y_max, mu >= 0.01", PLUGIN_NAME, kPatches, n / 5);
+      return 0;
+    }
+  }
+  if (n % 5) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' has %d numbers; give 5 per patch: X_min X_max Y_min Y_max mu", PLUGIN_NAME, kPatches, n);
+    return 0;
+  }
+  c->npatch = n / 5;
   return 1;
 }
 
@@ -302,6 +339,7 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
   if (!read_number(m, instance, kVeps, V_EPS_MIN, 0, &c->v_eps, msg)) return 0;
   if (!read_choice(m, instance, kLoad, "prescribed", "contact", &c->contact_load, msg)) return 0;
   if (!read_choice(m, instance, kLaw, "compact", "smooth", &c->law, msg)) return 0;
+  if (!read_patches(m, instance, c, msg)) return 0;
   for (int g = 0; g < m->ngeom; g++) c->wheel_of_geom[g] = -1;
   int used = 0;
   for (int i = 0; i < c->nwheel; i++) {
@@ -364,6 +402,8 @@ static void copy(mjData* dest, const mjModel* m, const mjData* src, int instance
     c->model = s->model;
     c->v_eps = s->v_eps;
     c->omega_eps = s->omega_eps;
+    c->npatch = s->npatch;
+    memcpy(c->patch, s->patch, sizeof(c->patch));
     c->contact_load = s->contact_load;
     c->law = s->law;
   } else if (c) {
@@ -445,13 +485,15 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     // The shared side-force law; a wheel without cornering stiffness (a Coulomb caster) skips
     // its slip angle, whose term is then 0 (the same force, up to the sign of a zero).
     const mjtNum alpha = wh->cornering != 0 ? agv_slip_angle(v_long, v_lat, eps, c->law) : 0.0;
-    mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, wh->mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
+    // The floor's friction at the contact point's world position (its patches), else the tyre's.
+    const mjtNum mu = c->npatch ? agv_floor_mu(xpos[0] + off[0], xpos[1] + off[1], wh->mu, c->npatch, c->patch) : wh->mu;
+    mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
     const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
     mjtNum F_slip = -wh->c_slip * v_slip;
     const int slipping = wh->c_kappa > 0;
     if (slipping) {  // the brush tyre under combined slip (vehicle/wheel_law.py slipping_forces)
       mjtNum Fx, Fy;
-      agv_combined_brush(-v_slip / agv_soft_abs(v_long, eps, c->law), alpha, wh->c_kappa, wh->cornering, Fz, wh->mu, &Fx, &Fy);
+      agv_combined_brush(-v_slip / agv_soft_abs(v_long, eps, c->law), alpha, wh->c_kappa, wh->cornering, Fz, mu, &Fx, &Fy);
       F_slip = Fx;
       F_lat = Fy + -wh->k_cn * Fz * agv_sat(v_lat, eps, c->law);
     }

@@ -71,6 +71,17 @@ static inline double agv_slip_ratio(double omega, double v_long, double radius, 
 // Brake torque on the wheel: -|T_b| sat(omega).
 static inline double agv_brake_torque(double brake, double omega, double eps_omega, int law) { return -fabs(brake) * agv_sat(omega, eps_omega, law); }
 
+// The friction coefficient at the world point (x, y) (vehicle/wheel_law.py floor_mu): the first of npatch rows [X_min, X_max,
+// Y_min, Y_max, mu] that holds it gives its mu to a friction-limited tyre (mu > 0); else mu.
+static inline double agv_floor_mu(double x, double y, double mu, int npatch, const double* patch) {
+  if (!(mu > 0.0)) return mu;
+  for (int k = 0; k < npatch; k++) {
+    const double* p = patch + 5 * k;
+    if (x >= p[0] && x < p[1] && y >= p[2] && y < p[3]) return p[4];
+  }
+  return mu;
+}
+
 // Lateral force: the tyre's plus Coulomb side friction -k_cn F_z sat(v_lat).
 static inline double agv_lateral_force(double alpha, double cornering, double v_lat, double fz, double k_cn, double mu, double mf_C, double mf_E,
                                         double fz0, double eps, int law) {

@@ -191,10 +191,25 @@ def _table(sf, k):
     return next(t for t in ("grid", "list", "random") if k in getattr(sf, t))
 
 
-def summarise(trace: Trace) -> dict:
-    """Final pose and speed, and the largest yaw rate and slip angle of any unit."""
+def stop_distance(trace: Trace, schedule: Schedule | None) -> float:
+    """The path length [m] from the first output time at which any brake pulls (``inputs.brake_Nm`` above 0) to the run's end; NaN
+    without brakes or when the vehicle still moves at the end (above 1 mm/s: the run was too short to stop)."""
+    t = trace["time_s"]
+    if schedule is None or not schedule.brake_Nm:
+        return float("nan")
+    on = np.any([np.abs(sig(t)) > 0 for sig in schedule.brake_Nm.values()], axis=0)
+    if not on.any() or np.hypot(trace["u_mps"][-1], trace["v_mps"][-1]) > 1e-3:
+        return float("nan")
+    k = int(np.flatnonzero(on)[0])
+    return float(np.sum(np.hypot(np.diff(trace["X_m"][k:]), np.diff(trace["Y_m"][k:]))))
+
+
+def summarise(trace: Trace, schedule: Schedule | None = None) -> dict:
+    """Final pose and speed, the largest yaw rate and slip angle of any unit; with brakes, the distance from the brakes to the stop."""
     slip = max(float(np.max(np.abs(trace[f"{u}.slip_rad"]))) for u in trace.units)
+    braked = {"stop_distance_m": stop_distance(trace, schedule)} if schedule is not None and schedule.brake_Nm else {}
     return {
+        **braked,
         "final_X_m": float(trace["X_m"][-1]),
         "final_Y_m": float(trace["Y_m"][-1]),
         "final_yaw_rad": float(trace["yaw_rad"][-1]),
@@ -205,6 +220,7 @@ def summarise(trace: Trace) -> dict:
 
 
 METRICS = ("final_X_m", "final_Y_m", "final_yaw_rad", "final_u_mps", "max_abs_r_radps", "max_abs_slip_rad")
+BRAKE_METRICS = ("stop_distance_m",)  # a sweep whose vehicle's inputs brake
 
 
 def _batch(engine: str, specs, schedules, duration_s: float, opts: dict, threads: int) -> list[Trace]:
@@ -240,12 +256,12 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
         schedules = [s.inputs or Schedule() for s in specs]
         for e in engines:
             try:
-                for i, tr in zip(idx, _batch(e, specs, schedules, design.duration_s, opts, threads)):
-                    results[e][i] = summarise(tr)
+                for i, sch, tr in zip(idx, schedules, _batch(e, specs, schedules, design.duration_s, opts, threads)):
+                    results[e][i] = summarise(tr, sch)
             except (EngineError, SpecError):  # an engine refusing a batch: run its variants one by one to name the one
                 for i, s, sch in zip(idx, specs, schedules):
                     try:
-                        results[e][i] = summarise(_batch(e, [s], [sch], design.duration_s, opts, 1)[0])
+                        results[e][i] = summarise(_batch(e, [s], [sch], design.duration_s, opts, 1)[0], sch)
                     except (EngineError, SpecError) as ex:  # recorded in the row (a bug in agv-mj is not: it propagates)
                         status.setdefault(i, f"{e} failed: {ex}")
     tol = design.file.sweep.tolerance_m
@@ -258,7 +274,8 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
             dis = float(np.hypot(a["final_X_m"] - m["final_X_m"], a["final_Y_m"] - m["final_Y_m"]))
         for e in engines:
             row = {"variant": i, "engine": e, **var}
-            row.update(results[e].get(i, {k: float("nan") for k in METRICS}))
+            braked = BRAKE_METRICS if design.base.get("inputs", {}).get("brake_Nm") else ()
+            row.update(results[e].get(i, {k: float("nan") for k in (*braked, *METRICS)}))
             row["disagreement_m"] = dis if both else float("nan")
             row["disagrees"] = bool(both and dis > tol)
             row["status"] = status.get(i, "ok")

@@ -79,6 +79,8 @@ class VehicleArrays:
                     self.b_rim[i] = u.radius_m * np.sin(u.steering.inclination_rad)
                     self.b_sin[i] = np.sin(u.steering.inclination_rad)
         self._laws(us)
+        # The floor's patches, rows [X_min, X_max, Y_min, Y_max, mu] in the world frame (docs/limits.md).
+        self.patches = np.array([[*p.x_m, *p.y_m, p.mu] for p in spec.floor.patches], dtype=float).reshape(-1, 5)
         self.b_cam = self.I_B * self.b_sin / self.R  # the cambered axle's spin-yaw coupling is -b_cam sin(delta) (I_B a_z / R)
         self.b_cam2 = self.I_B * self.b_sin * self.b_sin
         self._angles(us, options)
@@ -118,7 +120,8 @@ class VehicleArrays:
         self.has_spin = self.C_kappa > 0
         self.spin_idx = np.flatnonzero(self.has_spin)
         self.nspin = len(self.spin_idx)
-        self.J_spin = self.I_B + self.J * self.N**2  # the spin's inertia with the reflected rotor's [kg m^2]
+        self.J_spin = self.I_B + self.J * self.N**2
+        # the spin's inertia with the reflected rotor's [kg m^2]
         # Added mass of spin inertia along each heading (docs/model.md, reflected inertia) of a wheel that rolls without slip;
         # a wheel whose spin is a state carries its inertia there.
         self.k_spin = np.where(self.has_spin, 0.0, self.J_spin / self.R**2)

@@ -117,6 +117,16 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
                     f"must be >= m_s h_s^2 = {ms * hs * hs:.4g} kg m^2 (it is taken about the roll axis)",
                 )
             )
+    if spec.floor.patches and not any(u.tyre is not None and u.tyre.model != "linear" for u in spec.units):
+        problems.append(
+            Problem(
+                file,
+                "floor.patches",
+                None,
+                "act on friction-limited tyres, and no unit has one; give the units a tyre = { model = 'brush', mu = ... } "
+                "or leave the patches out",
+            )
+        )
     return problems
 
 
@@ -253,9 +263,11 @@ def set_path(doc: dict, key: str, value, file: str, where: str) -> None:
     node[parts[-1]] = value
 
 
-def load_spec_with(path: Path, overrides: dict, file: str, what: str) -> VehicleSpec:
-    """A vehicle file with some of its fields replaced (``overrides``: key path -> value), validated as a whole."""
+def load_spec_with(path: Path, overrides: dict, file: str, what: str, tables: dict | None = None) -> VehicleSpec:
+    """A vehicle file with some of its fields replaced (``overrides``: key path -> value; ``tables``: top-level tables, a case's
+    ``floor``), validated as a whole."""
     doc = read_toml(path, what=what)
+    doc.update(tables or {})
     for k, v in overrides.items():
         set_path(doc, k, v, file, f"overrides.{k}")
     label = str(path) + (f" with {dict(overrides)} from {file}" if overrides else "")

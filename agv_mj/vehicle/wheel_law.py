@@ -84,6 +84,19 @@ def lateral_force(alpha, cornering_stiffness, F_z=None, mu=None, mf_C=None, mf_E
     return np.where(mf_C > 0, mf, out)
 
 
+def floor_mu(x, y, mu, patches):
+    """The friction coefficient at world points ``(x, y)``: the first patch (rows ``[X_min, X_max, Y_min, Y_max, mu]``) that holds
+    the point, ``X_min <= x < X_max`` and ``Y_min <= y < Y_max``, gives its mu to a friction-limited tyre (``mu > 0``); elsewhere,
+    and for the linear tyre (``mu = 0``), ``mu`` itself."""
+    out = np.array(np.broadcast_to(mu, np.broadcast_shapes(np.shape(x), np.shape(mu))), dtype=float)
+    taken = np.zeros(out.shape, dtype=bool)
+    for x0, x1, y0, y1, m in patches:
+        inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1) & ~taken & (out > 0)
+        out = np.where(inside, m, out)
+        taken |= inside
+    return out
+
+
 def combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu):
     """The brush tyre's ground force ``(F_x, F_y)`` [N] under combined slip (friction circle; docs/limits.md).
 
