@@ -39,6 +39,7 @@ CASES = [
     # the same on a patched floor: the left wheels on a wet strip (mu 0.02), the right rear on a patch of 0.3, the right front
     # on its own 0.1
     ("four_ds_split_mu", MujocoOptions(timestep_s=1e-4), ModelOptions()),
+    ("four_ds_abs", MujocoOptions(timestep_s=6.25e-5), ModelOptions()),  # four_ds_slip with anti-lock brakes (abs_slip 0.05)
 ]
 
 
@@ -50,6 +51,11 @@ def _spec(name):
     if name == "four_ds_brush":
         spec = load_spec(MODELS / "four_ds.toml")
         return replace(spec, units=tuple(replace(u, tyre=BrushTyre(mu=0.05)) for u in spec.units))
+    if name == "four_ds_abs":
+        from agv_mj.formats.forces import Brake
+
+        spec = _spec("four_ds_slip")
+        return replace(spec, units=tuple(replace(u, brake=Brake(abs_slip=0.05)) for u in spec.units))
     if name == "four_ds_split_mu":
         from agv_mj.formats.forces import Floor, FloorPatch
 

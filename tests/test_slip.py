@@ -93,9 +93,11 @@ def test_a_numpy_and_a_compiled_braked_run_agree():
         assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col
 
 
-def _estop(mu, engine="analytic"):
-    """Drive at 12 A for 1.5 s, then currents off and 100 N m brakes on every wheel (enough to lock them)."""
+def _estop(mu, engine="analytic", abs_slip=None):
+    """Drive at 12 A for 1.5 s, then currents off and 100 N m brakes on every wheel (enough to lock them; or anti-lock ones)."""
     spec = slipping(mu=mu, rolling=False)
+    if abs_slip is not None:
+        spec = _abs(spec, abs_slip)
     names = [u.name for u in spec.units]
     sched = Schedule(
         current_A={n: Signal.step(0.0, time_s=1.5, before=12.0) for n in names},
@@ -256,3 +258,70 @@ def test_the_sweeps_stop_distance_is_the_travel_after_the_brakes():
     weak = Schedule(current_A={n: Signal.constant(12.0) for n in names}, brake_Nm={n: Signal.step(1.0, time_s=0.5) for n in names})
     still_moving = engines.simulate(slipping(), weak, duration_s=1.0)  # a weak brake against the motors: not a stop
     assert still_moving["u_mps"][-1] > 0.1 and math.isnan(stop_distance(still_moving, weak))
+
+
+# ------------------------------------------------------------------ anti-lock brakes
+
+
+def _abs(spec, slip=0.05):
+    from agv_mj.formats.forces import Brake
+
+    return replace(spec, units=tuple(replace(u, brake=Brake(abs_slip=slip)) for u in spec.units))
+
+
+def test_numpy_and_compiled_agree_with_anti_lock_brakes():
+    model = Model(_abs(slipping(mu=0.3)))
+    cm = model.compiled
+    rng = np.random.default_rng(9)
+    for k in range(40):
+        q = rng.normal(size=model.nstate) * np.r_[1, 1, 1, 0, 1.0, 0.2, 0, 0.3, 13 * np.ones(4)]
+        steer, cur, brake = rng.uniform(-0.3, 0.3, 4), np.zeros(4), np.abs(rng.normal(size=4)) * 50
+        ref = model.rhs(q[None], steer[None], cur[None], None, None, brake[None])[0]
+        got = point.rhs(cm, q, steer, cur, None, brake)
+        scale = np.maximum(np.abs(ref), 1e-3 * np.max(np.abs(ref)) + 1e-300)
+        assert np.all(np.abs(ref - got) <= 1e-12 * scale), k
+
+
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
+def test_anti_lock_brakes_hold_the_slip_in_their_band(engine):
+    """A straight e-stop with 100 N m demanded (more than the tyres hold) and abs_slip = 0.05: by the law's definition the brake
+    releases as |kappa| passes 0.05 and is off at 0.1, so once it has settled the slip stays in [0.05, 0.1] and no wheel locks."""
+    tr, names = _estop(0.2, engine, abs_slip=0.05)
+    t, u = tr["time_s"], tr["u_mps"]
+    braking = (t > 1.6) & (u > 0.1)
+    assert braking.sum() > 10
+    for n in names:
+        kappa = (0.075 * tr[f"{n}.omega_radps"][braking] - u[braking]) / u[braking]  # straight: v_long = u at every wheel
+        assert np.all((kappa <= -0.05 + 1e-3) & (kappa >= -0.1 - 1e-3)), (n, kappa.min(), kappa.max())
+        assert np.all(tr[f"{n}.omega_radps"][braking] > 0)  # rolling, not locked
+
+
+@pytest.mark.parametrize("engine", ["analytic", "mujoco"])
+def test_anti_lock_brakes_keep_the_vehicle_steering(engine):
+    """Steering the front pair while braking: locked wheels slide and lose their side force; anti-lock ones keep it, so the
+    vehicle turns more (yaw at the stop at least 1.5 times the locked one's)."""
+    spec = slipping(mu=0.2, rolling=False)
+    names = [u.name for u in spec.units]
+    steer = {n: Signal.ramp(-0.3, start_s=1.45, end_s=1.55) for n in ("front_left", "front_right")}
+    sched = Schedule(
+        current_A={n: Signal.step(0.0, time_s=1.5, before=12.0) for n in names},
+        brake_Nm={n: Signal.step(100.0, time_s=1.5) for n in names},
+        steer_rad=steer,
+    )
+    locked = engines.simulate(spec, sched, engine=engine, duration_s=2.5)
+    anti = engines.simulate(_abs(spec), sched, engine=engine, duration_s=2.5)
+    assert locked["yaw_rad"][-1] < 0 and anti["yaw_rad"][-1] < 1.5 * locked["yaw_rad"][-1]
+
+
+def test_anti_lock_needs_a_slipping_wheel(tmp_path):
+    from agv_mj.cli import main
+
+    text = (
+        (MODELS / "four_ds.toml")
+        .read_text()
+        .replace("cornering_stiffness_N_per_rad = 4000.0\n", "cornering_stiffness_N_per_rad = 4000.0\nbrake = { abs_slip = 0.1 }\n", 1)
+    )
+    bad = tmp_path / "v.toml"
+    bad.write_text(text)
+    assert main(["simulate", str(bad), "-o", str(tmp_path / "r.csv")]) == 2
+    assert not (tmp_path / "r.csv").exists()

@@ -52,7 +52,7 @@ class _Model(C.Structure):
         *[(f, _D) for f in ("b_foot", "b_arm", "b_rim", "b_cam", "b_cam2", "mu", "mf_C", "mf_E")],
         ("nspin", C.c_int),
         *[(f, _I) for f in ("spin_idx", "has_spin")],
-        *[(f, _D) for f in ("C_kappa", "J_spin")],
+        *[(f, _D) for f in ("C_kappa", "J_spin", "abs_slip")],
         ("npatch", C.c_int),
         ("patch", _D),
     ]
@@ -196,6 +196,7 @@ class CompiledModel:
             has_spin=i("has_spin", a.has_spin),
             C_kappa=d("C_kappa", a.C_kappa),
             J_spin=d("J_spin", a.J_spin),
+            abs_slip=d("abs_slip", a.abs_slip),
             npatch=len(a.patches),
             patch=d("patch", a.patches if len(a.patches) else np.zeros((1, 5))),
         )

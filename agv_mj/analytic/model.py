@@ -156,8 +156,10 @@ class Model:
             # The spin's torques: the motor's, the tyre's, the rolling resistance's couple R F_roll (it acts on the wheel: a locked
             # wheel's brake takes it, as MuJoCo's), the brake's.
             torque = out["F_drive"] * a.R - a.R * F_x + a.R * F_roll
-            if brake is not None:
-                torque = torque + wheel_law.brake_torque(brake, omega, self.opt.omega_eps_radps, law)
+            if brake is not None:  # (an anti-lock brake releases with the slip)
+                torque = torque + wheel_law.brake_torque(
+                    brake * wheel_law.abs_release(kappa, a.abs_slip), omega, self.opt.omega_eps_radps, law
+                )
             hs = a.has_spin
             out.update(
                 kappa=kappa,

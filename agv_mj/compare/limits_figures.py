@@ -182,9 +182,51 @@ def split_mu_figure(result, path: Path) -> Path:
     return _save(fig, path)
 
 
+def abs_figure(result, path: Path) -> Path:
+    """The e-stop in a turn with anti-lock brakes, beside the same inputs with brakes that lock and on the linear tyre."""
+    from agv_mj import engines
+    from agv_mj.formats.forces import Brake
+
+    case = result.case
+    a, m, lin = result.analytic, result.mujoco, linear_run(result)
+    spec = replace(case.spec, units=tuple(replace(u, brake=Brake()) for u in case.spec.units))
+    locked = engines.simulate(
+        spec,
+        case.schedule,
+        engine="analytic",
+        model=case.model,
+        analytic=case.analytic,
+        duration_s=case.duration_s,
+        output_dt_s=case.output_dt_s,
+    )
+    t = a["time_s"]
+    w = (t >= 1.9) & (t <= 2.5)
+    fig, axes = _panels(f"{case.name}: steering right from 1.95 s, 100 N m brakes at 2 s, mu = {_mu(case):g}", 4)
+    rows = (
+        ("yaw_rad", "yaw [rad]"),
+        ("front_left.omega_radps", "front-left wheel spin [rad/s]"),
+        ("front_left.F_lat_N", "front-left side force [N]"),
+    )
+    for ax, (col, ylabel) in zip(axes[1:], rows):
+        _both(ax, t[w], a[col][w], m[col][w], "anti-lock")
+        ax.plot(t[w], locked[col][w], color="tab:red", lw=1.2, label="brakes that lock, analytic")
+        ax.plot(t[w], lin[col][w], label="linear tyre (thesis)", **LINEAR)
+        ax.set_ylabel(ylabel)
+    x0, y0 = float(np.interp(1.9, t, a["X_m"])), float(np.interp(1.9, t, a["Y_m"]))
+    ww = t >= 1.9
+    _both(axes[0], a["X_m"][ww] - x0, (a["Y_m"][ww] - y0) * 1000, (m["Y_m"][ww] - y0) * 1000, "anti-lock", xm=m["X_m"][ww] - x0)
+    axes[0].plot(locked["X_m"][ww] - x0, (locked["Y_m"][ww] - y0) * 1000, color="tab:red", lw=1.2, label="brakes that lock, analytic")
+    axes[0].plot(lin["X_m"][ww] - x0, (lin["Y_m"][ww] - y0) * 1000, label="linear tyre (thesis)", **LINEAR)
+    axes[0].set_xlabel("X since t = 1.9 s [m]")
+    axes[0].set_ylabel("Y [mm] (left +)")
+    _finish(axes)
+    return _save(fig, path)
+
+
 def write_limits(out: Path, case_result, cases: Path) -> list[Path]:
     """The limits figures into ``out``."""
     return [
+        abs_figure(case_result(cases / "limits_estop_abs.toml"), out / "limits_estop_abs.png"),
         split_mu_figure(case_result(cases / "limits_split_mu.toml"), out / "limits_split_mu.png"),
         estop_figure(case_result(cases / "limits_estop.toml"), out / "limits_estop.png"),
         circle_figure(case_result(cases / "limits_circle.toml"), out / "limits_circle.png"),

@@ -90,7 +90,8 @@ def run_analytic(case: Case, schedule=None) -> Trace:
 
 def mujoco_step(case: Case) -> float:
     """The case's MuJoCo step (given, or the longest stable one)."""
-    return engines.step_s(case.vehicle, engine="mujoco", mujoco=case.mujoco)
+    schedules = [case.schedule, *case.variant_schedules().values()]  # their brakes choose the step too
+    return engines.step_s(case.vehicle, engine="mujoco", mujoco=case.mujoco, schedule=schedules)
 
 
 def run_mujoco(case: Case, schedule=None, *, timestep_s: float | None = None) -> Trace:

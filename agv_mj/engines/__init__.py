@@ -116,11 +116,17 @@ def plant(
 
 
 def step_s(
-    vehicle, *, engine: str, model: ModelOptions | None = None, analytic: AnalyticOptions | None = None, mujoco: MujocoOptions | None = None
+    vehicle,
+    *,
+    engine: str,
+    model: ModelOptions | None = None,
+    analytic: AnalyticOptions | None = None,
+    mujoco: MujocoOptions | None = None,
+    schedule=None,
 ) -> float:
-    """The step the engine called ``engine`` integrates ``vehicle`` at."""
+    """The step the engine called ``engine`` integrates ``vehicle`` at (under ``schedule``: one or a list; its brakes count)."""
     e = get(engine)
-    return e.step_s(prepare(vehicle, model), options_of(e, analytic=analytic, mujoco=mujoco))
+    return e.step_s(prepare(vehicle, model), options_of(e, analytic=analytic, mujoco=mujoco), schedule)
 
 
 def is_prepared(vehicle) -> bool:

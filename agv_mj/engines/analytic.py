@@ -81,8 +81,8 @@ class AnalyticEngine:
     def plant(self, vehicle, options=None) -> AnalyticPlant:
         return AnalyticPlant(vehicle, options or AnalyticOptions())
 
-    def step_s(self, vehicle, options=None) -> float:
-        return resolved(analytic_run.model_of(vehicle), options or AnalyticOptions()).dt_s
+    def step_s(self, vehicle, options=None, schedule=None) -> float:
+        return resolved(analytic_run.model_of(vehicle), options or AnalyticOptions(), schedule).dt_s
 
     def step_note(self, options, trace) -> None:
         """RK4's chosen step needs no note: it is as accurate as the model (the MuJoCo step is not)."""

@@ -92,8 +92,8 @@ class MujocoEngine:
     def plant(self, vehicle, options=None) -> MujocoPlant:
         return MujocoPlant(vehicle, options or MujocoOptions())
 
-    def step_s(self, vehicle, options=None) -> float:
-        return build.resolved(vehicle, options or MujocoOptions()).timestep_s
+    def step_s(self, vehicle, options=None, schedule=None) -> float:
+        return build.resolved(vehicle, options or MujocoOptions(), schedule).timestep_s
 
     def step_note(self, options, trace) -> str | None:
         """What a user should know of the step a run used: MuJoCo's, where it was chosen for them."""

@@ -77,6 +77,19 @@ SideFriction = register_tagged(
 
 
 @dataclass(frozen=True, kw_only=True)
+class Brake:
+    """The wheel's brake (its torque is the input inputs.brake_Nm): with abs_slip, an ideal slip-limiting anti-lock brake."""
+
+    abs_slip: float | None = decl(
+        None,
+        doc="Anti-lock: the brake is fully applied while the wheel's slip abs(kappa) is below abs_slip, released linearly to nothing at "
+        "twice it (0.01 to 0.5; needs tyre.slip_stiffness_N). Absent: the brake locks the wheel when it can.",
+        ge=0.01,
+        le=0.5,
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
 class FloorPatch:
     """A rectangle of floor with its own friction coefficient, in the world frame of the trace (ISO 8855: its X_m, Y_m)."""
 

@@ -18,7 +18,7 @@ from typing import Annotated, ClassVar, Literal, Mapping
 import numpy as np
 
 from agv_mj.formats.declare import Tagged, Variants, decl, register_tagged
-from agv_mj.formats.forces import CorneringSideFriction, CoulombSideFriction, Floor, SideFriction, Tyre  # noqa: F401 (the file format)
+from agv_mj.formats.forces import Brake, CorneringSideFriction, CoulombSideFriction, Floor, SideFriction, Tyre  # noqa: F401
 from agv_mj.formats.signals import Schedule
 
 MAX_UNITS = 64  # AGV_MAX_UNITS of agv_mj/native/analytic.h
@@ -265,6 +265,7 @@ class Unit:
         None,
         doc="Side-force law of the cornering stiffness: linear (the thesis's, the default) or brush (friction-limited, docs/limits.md).",
     )
+    brake: Brake = decl(Brake(), doc="The wheel's brake: anti-lock or not (its torque: inputs.brake_Nm; docs/limits.md).")
 
     @property
     def driven(self) -> bool:

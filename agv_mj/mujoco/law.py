@@ -158,6 +158,7 @@ class LawConstants:
     c_slip: np.ndarray  # longitudinal slip damping k_spin / tau_slip [N s/m]
     C_kappa: np.ndarray  # longitudinal slip stiffness of a slipping wheel [N], 0: the tie
     patches: np.ndarray  # the floor's patches, rows [X_min, X_max, Y_min, Y_max, mu]
+    abs_slip: np.ndarray  # anti-lock brakes: the slip they hold, 0 none
     omega_eps: float  # the brakes' regularisation [rad/s]
     tau_slip_s: float
     v_eps: float
@@ -184,6 +185,7 @@ class LawConstants:
             c_slip=c_slip,
             C_kappa=p["c_kappa"],
             patches=vehicle.arrays.patches,
+            abs_slip=vehicle.arrays.abs_slip,
             omega_eps=vehicle.model.omega_eps_radps,
             tau_slip_s=p["tau_slip"],
             v_eps=vehicle.model.v_eps_mps,
@@ -294,13 +296,15 @@ class WheelLaw:
         )
         F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps, law)
         F_slip = -self.c_slip * k["v_slip"]
+        kappa = np.zeros(self.n)
         if self.slipping.any():
+            kappa = np.where(self.slipping, -k["v_slip"] / wheel_law.soft_abs(k["v_long"], eps, law), 0.0)
             c = self.constants
             Fx, Fy = wheel_law.slipping_forces(
                 k["v_slip"], k["v_long"], k["v_lat"], alpha, c.C_kappa, self.C_alpha, F_z, mu, self.k_cn, eps, law
             )
             F_slip, F_lat = np.where(self.slipping, Fx, F_slip), np.where(self.slipping, Fy, F_lat)
-        k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy())
+        k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy(), kappa=kappa)
         return k
 
     def apply(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -319,7 +323,8 @@ class WheelLaw:
                 d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
             if self.brake_act[i] >= 0:  # the brake on the spin (a rolling wheel's reaches the ground through the tie)
                 w = d.qvel[ch[0]]
-                d.qfrc_passive[ch[0]] += float(wheel_law.brake_torque(d.ctrl[self.brake_act[i]], w, self.constants.omega_eps, self.law))
+                T_b = d.ctrl[self.brake_act[i]] * float(wheel_law.abs_release(f["kappa"][i], self.constants.abs_slip[i]))
+                d.qfrc_passive[ch[0]] += float(wheel_law.brake_torque(T_b, w, self.constants.omega_eps, self.law))
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""

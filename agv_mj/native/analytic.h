@@ -47,6 +47,7 @@ typedef struct {
   int nspin;                             // wheels whose spin is a state (longitudinal slip)
   const int *spin_idx, *has_spin;        // their units; per unit 0/1
   const double *C_kappa, *J_spin;        // longitudinal slip stiffness [N], the spin's inertia with the rotor's [kg m^2]
+  const double* abs_slip;                // anti-lock brakes: the slip they hold (0: none)
   int npatch;                            // the floor's patches: npatch rows [X_min, X_max, Y_min, Y_max, mu] (world frame)
   const double* patch;
 } agv_model;

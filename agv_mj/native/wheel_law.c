@@ -52,6 +52,7 @@ static const char kMu[] = "mu";
 static const char kMfC[] = "mf_c";
 static const char kMfE[] = "mf_e";
 static const char kCkappa[] = "c_kappa";
+static const char kAbsSlip[] = "abs_slip";
 static const char kOmegaEps[] = "omega_eps";
 static const char kPatches[] = "patches";
 #define MAX_PATCHES 64
@@ -63,7 +64,7 @@ static const char kLoad[] = "load";
 static const char kVeps[] = "v_eps";
 static const char kLaw[] = "regularisation";
 
-static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps, kPatches};
+static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps, kPatches, kAbsSlip};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
 // One wheel of an instance.
@@ -75,6 +76,7 @@ typedef struct {
   mjtNum cornering, k_cn, k1, k2, fz;  // from the attributes
   mjtNum mu, mf_C, mf_E;               // the friction-limited tyre (optional attributes): mu 0 linear, mf_c 0 brush
   mjtNum c_kappa;                      // longitudinal slip stiffness (optional): 0, the tie
+  mjtNum abs_slip;                     // anti-lock brake (optional): the slip it holds, 0 none
   int brake;                           // a slipping wheel's brake actuator, -1: none
 } Wheel;
 
@@ -322,9 +324,9 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
   if (!read_wheel_numbers(m, instance, kCornering, 0, c, offsetof(Wheel, cornering), msg)) return 0;
   if (!read_wheel_numbers(m, instance, kKcn, 0, c, offsetof(Wheel, k_cn), msg)) return 0;
   // The tyre attributes are optional (models written before them): absent, every tyre is linear (mu 0) or brush (mf_c 0).
-  const char* const tyre[] = {kMu, kMfC, kMfE, kCkappa};
-  const size_t at[] = {offsetof(Wheel, mu), offsetof(Wheel, mf_C), offsetof(Wheel, mf_E), offsetof(Wheel, c_kappa)};
-  for (int k = 0; k < 4; k++) {
+  const char* const tyre[] = {kMu, kMfC, kMfE, kCkappa, kAbsSlip};
+  const size_t at[] = {offsetof(Wheel, mu), offsetof(Wheel, mf_C), offsetof(Wheel, mf_E), offsetof(Wheel, c_kappa), offsetof(Wheel, abs_slip)};
+  for (int k = 0; k < 5; k++) {
     const char* v = mj_getPluginConfig(m, instance, tyre[k]);
     if (v && v[0] && !read_wheel_numbers(m, instance, tyre[k], k == 2 ? -INFINITY : 0, c, at[k], msg)) return 0;
   }
@@ -491,9 +493,11 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
     mjtNum F_slip = -wh->c_slip * v_slip;
     const int slipping = wh->c_kappa > 0;
+    mjtNum kappa = 0.0;
     if (slipping) {  // the brush tyre under combined slip (vehicle/wheel_law.py slipping_forces)
       mjtNum Fx, Fy;
-      agv_combined_brush(-v_slip / agv_soft_abs(v_long, eps, c->law), alpha, wh->c_kappa, wh->cornering, Fz, mu, &Fx, &Fy);
+      kappa = -v_slip / agv_soft_abs(v_long, eps, c->law);
+      agv_combined_brush(kappa, alpha, wh->c_kappa, wh->cornering, Fz, mu, &Fx, &Fy);
       F_slip = Fx;
       F_lat = Fy + -wh->k_cn * Fz * agv_sat(v_lat, eps, c->law);
     }
@@ -517,7 +521,8 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     // v_long / R, so that the slip speed the tie needs does not brake the motor: -D omega + D (omega - v_long / R).
     if (!slipping) d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
     // The brake on the spin (a rolling wheel's reaches the ground through the tie).
-    if (wh->brake >= 0) d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake], d->qvel[chain[0]], c->omega_eps, c->law);
+    if (wh->brake >= 0)  // (an anti-lock brake releases with the slip)
+      d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake] * agv_abs_release(kappa, wh->abs_slip), d->qvel[chain[0]], c->omega_eps, c->law);
   }
 }
 

@@ -68,6 +68,14 @@ static inline double agv_slip_ratio(double omega, double v_long, double radius, 
   return (radius * omega - v_long) / agv_soft_abs(v_long, eps, law);
 }
 
+// The share of the brake torque an ideal anti-lock brake applies (vehicle/wheel_law.py abs_release): 1 up to |kappa| = abs_slip,
+// linearly to 0 at twice it; 1 without anti-lock (abs_slip 0).
+static inline double agv_abs_release(double kappa, double abs_slip) {
+  if (!(abs_slip > 0.0)) return 1.0;
+  const double share = 2.0 - fabs(kappa) / abs_slip;
+  return share < 0.0 ? 0.0 : (share > 1.0 ? 1.0 : share);
+}
+
 // Brake torque on the wheel: -|T_b| sat(omega).
 static inline double agv_brake_torque(double brake, double omega, double eps_omega, int law) { return -fabs(brake) * agv_sat(omega, eps_omega, law); }
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from agv_mj.errors import Problem, SpecError
 from agv_mj.formats.files import read_toml
+from agv_mj.formats.forces import has_slip
 from agv_mj.formats.signals import Schedule
 from agv_mj.formats.validate import did_you_mean, parse
 from agv_mj.formats.vehicle import GRAVITY_MPS2, Unit, VehicleSpec
@@ -68,6 +69,15 @@ def _cross_checks(spec: VehicleSpec, file: str) -> list[Problem]:
                     u.tyre.model,
                     "a caster with Coulomb side friction has no cornering stiffness for a tyre law to shape; give it "
                     "side_friction = { law = 'cornering', ... } or leave the tyre out",
+                )
+            )
+        if u.brake.abs_slip is not None and not has_slip(u.tyre):
+            problems.append(
+                Problem(
+                    file,
+                    f"units[{i}].brake.abs_slip",
+                    u.brake.abs_slip,
+                    "needs a wheel that slips: give the unit tyre = { model = 'brush', mu = ..., slip_stiffness_N = ... }",
                 )
             )
         st = u.steering

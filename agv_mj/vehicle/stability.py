@@ -60,6 +60,8 @@ def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None, brake
             g[:nf], g[nf + j] = -lon[i, fr], arr.R[i]
             Cs += (k_lat * arr.C_kappa[i] / eps) * np.outer(g, g)
             Cs[nf + j, nf + j] += k_sat * (arr.N[i] ** 2 * arr.T_f[i] + brake[i]) / options.omega_eps_radps + arr.D[i] * arr.N[i] ** 2
+            if arr.abs_slip[i] > 0:  # an anti-lock brake's release with the slip: T_b R / (abs_slip |v_long|), |v_long| >= eps
+                Cs[nf + j, nf + j] += brake[i] * arr.R[i] / (arr.abs_slip[i] * eps)
         M, C = Ms, Cs
     ev = np.linalg.eigvals(np.linalg.solve(M, C))
     return float(np.max(ev.real))

@@ -130,6 +130,14 @@ def slipping_forces(v_slip, v_long, v_lat, alpha, C_kappa, C_alpha, F_z, mu, k_c
     return F_x, F_y + coulomb_side_force(v_lat, F_z, k_cn, eps, law)
 
 
+def abs_release(kappa, abs_slip):
+    """The share of the brake torque an ideal anti-lock brake applies: 1 while ``|kappa| <= abs_slip``, linearly to 0 at twice it;
+    1 where ``abs_slip`` is 0 (no anti-lock)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.clip(2.0 - np.abs(kappa) / np.where(abs_slip > 0, abs_slip, 1.0), 0.0, 1.0)
+    return np.where(abs_slip > 0, share, 1.0)
+
+
 def brake_torque(brake, omega, eps_omega, law: str = "compact"):
     """The brake's torque on the wheel ``-|T_b| sat(omega)`` [N m] (Coulomb, regularised like the motor's friction)."""
     return -np.abs(brake) * sat(omega, eps_omega, law)
