@@ -45,6 +45,9 @@ def run(args) -> int:
 
     vehicle = prepare(args.file)
     spec = vehicle.spec
+    from agv_mj.control.run import check_trackable
+
+    check_trackable(vehicle)  # before the eigenvalues, which need the tracker's model
     from agv_mj.formats.forces import tyre_note
 
     note = tyre_note(spec.units)

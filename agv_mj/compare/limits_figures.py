@@ -17,13 +17,11 @@ from agv_mj.formats.vehicle import GRAVITY_MPS2
 LINEAR = dict(color="k", lw=1.2, ls=":")
 
 
-def linear_run(result):
-    """The case's inputs on the vehicle with the thesis's linear tyre (every ``tyre`` table removed), on the analytic engine."""
+def _analytic(case, spec):
+    """``spec`` (the case's vehicle changed) under the case's inputs and options, on the analytic engine."""
     from agv_mj import engines
     from agv_mj.vehicle.prepared import prepare
 
-    case = result.case
-    spec = replace(case.spec, units=tuple(replace(u, tyre=None) for u in case.spec.units))
     return engines.simulate(
         prepare(spec, case.model),
         case.schedule,
@@ -32,6 +30,21 @@ def linear_run(result):
         duration_s=case.duration_s,
         output_dt_s=case.output_dt_s,
     )
+
+
+def linear_run(result):
+    """The case's inputs on the vehicle with the thesis's linear tyre (every ``tyre`` table removed), on the analytic engine."""
+    case = result.case
+    return _analytic(case, replace(case.spec, units=tuple(replace(u, tyre=None) for u in case.spec.units)))
+
+
+def _friction_use(ax, a, m, mu, names):
+    """Each named wheel's ``|F| / (mu F_z)`` on both engines."""
+    for n, colour in zip(names, ("tab:blue", "tab:orange")):
+        use = np.hypot(a[f"{n}.F_lat_N"], a[f"{n}.F_long_N"]) / (mu * a[f"{n}.F_z_N"])
+        usem = np.hypot(m[f"{n}.F_lat_N"], m[f"{n}.F_long_N"]) / (mu * m[f"{n}.F_z_N"])
+        _both(ax, a["time_s"], use, usem, n, colour)
+    ax.set_ylabel("friction use |F| / (mu F_z)")
 
 
 def _both(ax, x, a, m, label, colour="tab:blue", xm=None):
@@ -93,7 +106,6 @@ def _path_panel(ax, a, m, lin, label):
 def circle_figure(result, path: Path) -> Path:
     """The circle past the limit: path, path radius and centripetal acceleration against speed, the friction use."""
     a, m, lin, mu = result.analytic, result.mujoco, linear_run(result), _mu(result.case)
-    t = a["time_s"]
     fig, axes = _panels(f"{result.case.name}: steered to a 1.5 m circle, currents 5 -> 45 A, mu = {mu:g}", 4)
     _path_panel(axes[0], a, m, lin, "brush, slipping")
 
@@ -113,11 +125,7 @@ def circle_figure(result, path: Path) -> Path:
     axes[2].set_ylim(0, 6)
     axes[2].set_xlabel("speed V [m/s]")
     axes[2].set_ylabel("path radius V / r [m]")
-    for n, colour in (("front_left", "tab:blue"), ("rear_right", "tab:orange")):
-        use = np.hypot(a[f"{n}.F_lat_N"], a[f"{n}.F_long_N"]) / (mu * a[f"{n}.F_z_N"])
-        usem = np.hypot(m[f"{n}.F_lat_N"], m[f"{n}.F_long_N"]) / (mu * m[f"{n}.F_z_N"])
-        _both(axes[3], t, use, usem, n, colour)
-    axes[3].set_ylabel("friction use |F| / (mu F_z)")
+    _friction_use(axes[3], a, m, mu, ("front_left", "rear_right"))
     _finish(axes)
     return _save(fig, path)
 
@@ -137,31 +145,18 @@ def lane_change_figure(result, path: Path) -> Path:
     for s in (1, -1):
         axes[2].axhline(s * mu * Fz, color="tab:red", lw=0.8, label="+-mu F_z" if s > 0 else None)
     axes[2].set_ylabel("front-left side force [N]")
-    for n, colour in (("front_left", "tab:blue"), ("rear_left", "tab:orange")):
-        use = np.hypot(a[f"{n}.F_lat_N"], a[f"{n}.F_long_N"]) / (mu * a[f"{n}.F_z_N"])
-        usem = np.hypot(m[f"{n}.F_lat_N"], m[f"{n}.F_long_N"]) / (mu * m[f"{n}.F_z_N"])
-        _both(axes[3], t, use, usem, n, colour)
-    axes[3].set_ylabel("friction use |F| / (mu F_z)")
+    _friction_use(axes[3], a, m, mu, ("front_left", "rear_left"))
     _finish(axes)
     return _save(fig, path)
 
 
 def split_mu_figure(result, path: Path) -> Path:
     """The split-mu brake: yaw, lateral drift, and the left and right wheels' braking forces, beside the dry floor's stop."""
-    from agv_mj import engines
     from agv_mj.formats.forces import Floor
 
     case = result.case
     a, m, lin = result.analytic, result.mujoco, linear_run(result)
-    dry = engines.simulate(
-        replace(case.spec, floor=Floor()),
-        case.schedule,
-        engine="analytic",
-        model=case.model,
-        analytic=case.analytic,
-        duration_s=case.duration_s,
-        output_dt_s=case.output_dt_s,
-    )
+    dry = _analytic(case, replace(case.spec, floor=Floor()))
     t = a["time_s"]
     w = (t >= 1.9) & (t <= 2.6)
     fig, axes = _panels(f"{case.name}: brakes at t = 2 s, left wheels on mu = 0.1, right on mu = 0.5", 4)
@@ -184,21 +179,12 @@ def split_mu_figure(result, path: Path) -> Path:
 
 def abs_figure(result, path: Path) -> Path:
     """The e-stop in a turn with anti-lock brakes, beside the same inputs with brakes that lock and on the linear tyre."""
-    from agv_mj import engines
     from agv_mj.formats.forces import Brake
 
     case = result.case
     a, m, lin = result.analytic, result.mujoco, linear_run(result)
     spec = replace(case.spec, units=tuple(replace(u, brake=Brake()) for u in case.spec.units))
-    locked = engines.simulate(
-        spec,
-        case.schedule,
-        engine="analytic",
-        model=case.model,
-        analytic=case.analytic,
-        duration_s=case.duration_s,
-        output_dt_s=case.output_dt_s,
-    )
+    locked = _analytic(case, spec)
     t = a["time_s"]
     w = (t >= 1.9) & (t <= 2.5)
     fig, axes = _panels(f"{case.name}: steering right from 1.95 s, 100 N m brakes at 2 s, mu = {_mu(case):g}", 4)

@@ -78,6 +78,16 @@ def check_length(reference: Reference, T: float) -> None:
         )
 
 
+def check_trackable(vehicle) -> None:
+    """What the tracker cannot follow yet, refused in one line: wheels that slip, a floor with friction patches."""
+    if vehicle.spec.floor.patches:
+        raise EngineError("tracking: the floor's friction patches are not in the tracker's figures yet; leave floor.patches out to track")
+    if vehicle.arrays.nspin:
+        raise EngineError(
+            "tracking: the tracker's inverse dynamics has wheels that roll without slip; leave tyre.slip_stiffness_N out to track"
+        )
+
+
 def track(
     vehicle,
     reference: Reference,
@@ -103,12 +113,7 @@ def track(
         raise EngineError(f"loop = {loop!r}: choose one of {', '.join(LOOPS)}")
     check_length(reference, 1.0 / gains.rate_hz)
     vehicle = prepare(vehicle, model)
-    if vehicle.spec.floor.patches:
-        raise EngineError("tracking: the floor's friction patches are not in the tracker's figures yet; leave floor.patches out to track")
-    if vehicle.arrays.nspin:
-        raise EngineError(
-            "tracking: the tracker's inverse dynamics has wheels that roll without slip; leave tyre.slip_stiffness_N out to track"
-        )
+    check_trackable(vehicle)
     plant = engines.plant(vehicle, engine=engine, analytic=analytic, mujoco=mujoco)
     ctl = Tracker(model_of(vehicle), reference, gains)
     T = ctl.dt

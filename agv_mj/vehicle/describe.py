@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from agv_mj.formats.forces import has_slip
 from agv_mj.formats.vehicle import VehicleSpec
 from agv_mj.vehicle import loads
 
@@ -109,7 +110,7 @@ def counts(spec: VehicleSpec) -> dict:
         "N_R_signed": nr_signed,
         "control_variables": n_d + n_ds,
         "ode_order": dof + 3 + (dof == 4),
-        "state_dimension": dof + 3 + (dof == 4) + 2 * n_c,
+        "state_dimension": dof + 3 + (dof == 4) + 2 * n_c + sum(has_slip(u.tyre) for u in spec.units),
     }
 
 
@@ -198,7 +199,7 @@ def format_text(d: dict) -> str:
         f"N_var            {c['N_var']}  (n_d + n_s + 2 n_ds, thesis eq. 2.1)",
         f"N_R              {c['N_R']}  ((n_d + n_ds) - DOF = {c['N_R_signed']}){nr_note}",
         f"ODE order        {c['ode_order']}  (body velocities + pose); agv-mj state dimension {c['state_dimension']} "
-        f"(+2 per caster swivel)",
+        f"(+2 per caster swivel, +1 per wheel that slips: its spin)",
         f"load model       {ld['model']}; layout on {ld['wheel_axes']} wheel axes is "
         + ("statically INDETERMINATE" if ld["statically_indeterminate"] else "statically determinate")
         + (" (explicit shares)" if ld["explicit_shares"] else ""),
