@@ -111,7 +111,9 @@ def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     """The whole run in mujoco.rollout chunks gives the trace of the per-step loop bit for bit, and so does the Python law."""
     spec = _spec(name)
     sim = Simulator(prepare(spec, model), options=opts)
-    duration = 1.1  # past every case's steering steps (0.1, 0.5 and 1.0 s): chunks end there and every 2000 steps
+    # Past every case's steering steps (0.1, 0.5 and 1.0 s): chunks end there and every 2000 steps; the braked cases (brakes and
+    # steering at 0.05 and 0.1 s, steps of 0.1 ms and less) over 0.5 s: 5000 steps or more, three chunks.
+    duration = 0.5 if name in ("four_ds_slip", "four_ds_split_mu", "four_ds_abs") else 1.1
     fast = sim.run(spec.inputs, duration)
     ref = sim.run(spec.inputs, duration, reference=True)
     py = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, duration)
