@@ -30,7 +30,7 @@ column, docs/model.md). With ``v_P`` the velocity of the fork's point at P and
   speed the tie needs does not brake the motor;
 * a wheel whose tyre has longitudinal slip (``C_kappa > 0``, docs/limits.md)
   has no tie: its ground force is the brush tyre's under combined slip, at
-  ``kappa = -(h.v_C) / |h.v_P|`` (:func:`~agv_mj.vehicle.wheel_law.slipping_forces`),
+  ``kappa = -(h.v_C) / |h.v_P|`` (:func:`~agv_mj.vehicle.wheel_law.contact_slip_ratio`, ``slipping_forces``),
   its spin damping stays MuJoCo's;
 * every wheel's brake (the control of its ``<unit>_brake`` actuator, a
   zero-gear actuator on the spin joint: the torque in N m) acts as
@@ -131,6 +131,16 @@ def dof_chain(m: mujoco.MjModel, body: int) -> np.ndarray:
         out.append(j)
         j = m.dof_parentid[j]
     return np.array(out, dtype=int)
+
+
+def brake_actuator(m: mujoco.MjModel, body: int) -> int:
+    """A wheel body's brake: the first actuator on its spin joint with gear 0 (it applies nothing itself), -1 for none (the
+    plugin's rule)."""
+    joint = m.body_jntadr[body]
+    for a in range(m.nu):
+        if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and m.actuator_trnid[a, 0] == joint and m.actuator_gear[a, 0] == 0:
+            return a
+    return -1
 
 
 def _cross(a, b):
@@ -250,8 +260,7 @@ class WheelLaw:
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
         self.slipping = c.C_kappa > 0
         self.patches = c.patches
-        act = lambda s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, s)  # noqa: E731
-        self.brake_act = np.array([act(f"{u.name}_brake") for u in vehicle.spec.units])
+        self.brake_act = np.array([brake_actuator(model, int(b)) for b in self.wheel_body])
 
     def kinematics(self, d: mujoco.MjData) -> dict:
         """Contact-point quantities of every wheel, arrays ``(n,)`` / ``(n, 3)``."""
@@ -298,11 +307,8 @@ class WheelLaw:
         F_slip = -self.c_slip * k["v_slip"]
         kappa = np.zeros(self.n)
         if self.slipping.any():
-            kappa = np.where(self.slipping, -k["v_slip"] / wheel_law.soft_abs(k["v_long"], eps, law), 0.0)
-            c = self.constants
-            Fx, Fy = wheel_law.slipping_forces(
-                k["v_slip"], k["v_long"], k["v_lat"], alpha, c.C_kappa, self.C_alpha, F_z, mu, self.k_cn, eps, law
-            )
+            kappa = np.where(self.slipping, wheel_law.contact_slip_ratio(k["v_slip"], k["v_long"], eps, law), 0.0)
+            Fx, Fy = wheel_law.slipping_forces(kappa, k["v_lat"], alpha, self.constants.C_kappa, self.C_alpha, F_z, mu, self.k_cn, eps, law)
             F_slip, F_lat = np.where(self.slipping, Fx, F_slip), np.where(self.slipping, Fy, F_lat)
         k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy(), kappa=kappa)
         return k

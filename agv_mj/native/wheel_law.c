@@ -77,7 +77,7 @@ typedef struct {
   mjtNum mu, mf_C, mf_E;               // the friction-limited tyre (optional attributes): mu 0 linear, mf_c 0 brush
   mjtNum c_kappa;                      // longitudinal slip stiffness (optional): 0, the tie
   mjtNum abs_slip;                     // anti-lock brake (optional): the slip it holds, 0 none
-  int brake;                           // a slipping wheel's brake actuator, -1: none
+  int brake;                           // the wheel's brake actuator, -1: none
 } Wheel;
 
 // Configuration of one instance, parsed once per model.
@@ -353,8 +353,8 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
     w->chain_len = dof_chain(m, w->body, c->chain + used);
     used += w->chain_len;
     c->wheel_of_geom[w->geom] = i;
-    w->brake = -1;  // the wheel's brake: the actuator on its spin joint with gear 0 (it applies no force itself)
-    for (int a = 0; a < m->nu; a++)
+    w->brake = -1;  // the wheel's brake: the first actuator on its spin joint with gear 0 (it applies no force itself)
+    for (int a = 0; a < m->nu && w->brake < 0; a++)
       if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == m->body_jntadr[w->body] && m->actuator_gear[6 * a] == 0) w->brake = a;
     if (w->brake >= 0 && !(c->omega_eps > 0)) {
       snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' is missing: the wheels have brakes (zero-gear actuators on their spin joints); give the brakes' regularisation in rad/s, e.g. 0.5", PLUGIN_NAME, kOmegaEps);

@@ -265,6 +265,7 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
                     except (EngineError, SpecError) as ex:  # recorded in the row (a bug in agv-mj is not: it propagates)
                         status.setdefault(i, f"{e} failed: {ex}")
     tol = design.file.sweep.tolerance_m
+    empty = {k: float("nan") for k in (*(BRAKE_METRICS if design.base.get("inputs", {}).get("brake_Nm") else ()), *METRICS)}
     rows = []
     for i in range(start, stop):
         var = design.variant(i)
@@ -274,8 +275,7 @@ def run_task(design: Design, start: int, stop: int, engines=ENGINES, threads: in
             dis = float(np.hypot(a["final_X_m"] - m["final_X_m"], a["final_Y_m"] - m["final_Y_m"]))
         for e in engines:
             row = {"variant": i, "engine": e, **var}
-            braked = BRAKE_METRICS if design.base.get("inputs", {}).get("brake_Nm") else ()
-            row.update(results[e].get(i, {k: float("nan") for k in (*braked, *METRICS)}))
+            row.update(results[e].get(i, empty))
             row["disagreement_m"] = dis if both else float("nan")
             row["disagrees"] = bool(both and dis > tol)
             row["status"] = status.get(i, "ok")

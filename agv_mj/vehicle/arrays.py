@@ -120,9 +120,8 @@ class VehicleArrays:
         self.has_spin = self.C_kappa > 0
         self.spin_idx = np.flatnonzero(self.has_spin)
         self.nspin = len(self.spin_idx)
-        self.J_spin = self.I_B + self.J * self.N**2
+        self.J_spin = self.I_B + self.J * self.N**2  # the spin's inertia with the reflected rotor's [kg m^2]
         self.abs_slip = f(lambda u: u.brake.abs_slip or 0.0)  # anti-lock brakes: the slip they hold (0: none)
-        # the spin's inertia with the reflected rotor's [kg m^2]
         # Added mass of spin inertia along each heading (docs/model.md, reflected inertia) of a wheel that rolls without slip;
         # a wheel whose spin is a state carries its inertia there.
         self.k_spin = np.where(self.has_spin, 0.0, self.J_spin / self.R**2)

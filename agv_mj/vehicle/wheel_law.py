@@ -122,10 +122,14 @@ def slip_ratio(omega, v_long, radius, eps, law: str = "compact"):
     return (radius * omega - v_long) / soft_abs(v_long, eps, law)
 
 
-def slipping_forces(v_slip, v_long, v_lat, alpha, C_kappa, C_alpha, F_z, mu, k_cn, eps, law: str = "compact"):
-    """``(F_long, F_lat)`` [N] of a slipping wheel from the slip velocity of its contact's material point ``v_slip = v_long - R omega``
-    (MuJoCo's wheel law and its trace): the brush law at ``kappa = -v_slip / |v_long|``, plus Coulomb side friction."""
-    kappa = -v_slip / soft_abs(v_long, eps, law)
+def contact_slip_ratio(v_slip, v_long, eps, law: str = "compact"):
+    """:func:`slip_ratio` from the slip velocity of the contact's material point ``v_slip = v_long - R omega`` (MuJoCo's wheel law
+    and its trace, where the wheel spins anyway): ``-v_slip / |v_long|``."""
+    return -v_slip / soft_abs(v_long, eps, law)
+
+
+def slipping_forces(kappa, v_lat, alpha, C_kappa, C_alpha, F_z, mu, k_cn, eps, law: str = "compact"):
+    """``(F_long, F_lat)`` [N] of a slipping wheel at slip ``kappa``: the brush law under combined slip, plus Coulomb side friction."""
     F_x, F_y = combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu)
     return F_x, F_y + coulomb_side_force(v_lat, F_z, k_cn, eps, law)
 
