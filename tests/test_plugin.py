@@ -36,8 +36,8 @@ CASES = [
     ("concic3_magic", MujocoOptions(), ModelOptions()),  # Magic Formula tyres, its steering steps at 0.5 s
     # brush tyres with longitudinal slip, driven and then braked at 0.1 s until the wheels lock; contact loads
     ("four_ds_slip", MujocoOptions(base="free", load="contact", timestep_s=1e-4), ModelOptions()),  # a step for the brakes
-    # the same on a patched floor: the left wheels on a wet strip (mu 0.02), the right rear on a patch of 0.3, the right front
-    # on its own 0.1
+    # the same with Magic Formula tyres under combined slip on a patched floor: the left wheels on a wet strip (mu 0.02), the
+    # right rear on a patch of 0.3, the right front on its own 0.1
     ("four_ds_split_mu", MujocoOptions(timestep_s=1e-4), ModelOptions()),
     ("four_ds_abs", MujocoOptions(timestep_s=6.25e-5), ModelOptions()),  # four_ds_slip with anti-lock brakes (abs_slip 0.05)
 ]
@@ -60,6 +60,8 @@ def _spec(name):
         from agv_mj.formats.forces import Floor, FloorPatch
 
         spec = _spec("four_ds_slip")
+        tyre = MagicFormulaTyre(mu=0.1, slip_stiffness_N=5000.0, curvature_Ex=0.3)
+        spec = replace(spec, units=tuple(replace(u, tyre=tyre) for u in spec.units))
         patches = (FloorPatch(x_m=(-1.0, 9.0), y_m=(0.0, 2.0), mu=0.02), FloorPatch(x_m=(-1.0, 0.1), y_m=(-2.0, 0.0), mu=0.3))
         return replace(spec, floor=Floor(patches=patches))
     if name == "four_ds_slip":
@@ -254,6 +256,12 @@ def _spec_with(config_edit, instance=0):
         (lambda c: c.pop("tau_slip"), "attribute 'tau_slip' is missing"),
         (lambda c: c.update(fz=""), "attribute 'fz' is missing or empty"),
         (lambda c: c.update(bogus="1"), "unrecognized attribute 'plugin:bogus'"),
+        (lambda c: c.update(mf_x="1.65 0"), "attribute 'mf_x' has 2 numbers; give 10 per wheel body (4 bodies)"),
+        (lambda c: c.update(mf_x=" ".join(["1"] * 39) + " inf"), "attribute 'mf_x': value 40 is not a finite number"),
+        (  # a Magic Formula tyre with slip needs its longitudinal coefficients
+            lambda c: c.update(mu="0.1 0.1 0.1 0.1", mf_c="1.3 1.3 1.3 1.3", c_kappa="5000 5000 5000 5000", mf_x=""),
+            "wheel body 1 has a Magic Formula tyre with slip (mf_c, c_kappa > 0) but attribute 'mf_x' gives it C_x = 0",
+        ),
     ],
 )
 def test_bad_attribute_fails_the_load_naming_it(edit, expect):

@@ -55,6 +55,7 @@ class _Model(C.Structure):
         *[(f, _D) for f in ("C_kappa", "J_spin", "abs_slip")],
         ("npatch", C.c_int),
         ("patch", _D),
+        ("mf_x", _D),
     ]
 
 
@@ -199,6 +200,7 @@ class CompiledModel:
             abs_slip=d("abs_slip", a.abs_slip),
             npatch=len(a.patches),
             patch=d("patch", a.patches if len(a.patches) else np.zeros((1, 5))),
+            mf_x=d("mf_x", a.mf_x),
         )
         self._keep = keep
         self.nstate = model.nstate

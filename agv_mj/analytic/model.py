@@ -152,13 +152,13 @@ class Model:
         out = dict(alpha=alpha, F_n=F_n, F_roll=F_roll, F_drive=F_drive, omega=omega, current=current, tau=tau)
         if self.nspin:
             kappa = np.where(a.has_spin, wheel_law.slip_ratio(omega, w["v_long"], a.R, eps, law), 0.0)
-            F_x, F_y = wheel_law.combined_brush(kappa, alpha, a.C_kappa, a.C_alpha, F_z, mu)
+            F_x, F_y = wheel_law.combined_force(kappa, alpha, a.C_kappa, a.C_alpha, F_z, mu, a.mf_C, a.mf_E, a.F_static, a.mf_x)
             # The spin's torques: the motor's, the tyre's, the rolling resistance's couple R F_roll (it acts on the wheel: a locked
             # wheel's brake takes it, as MuJoCo's), the brake's.
             torque = out["F_drive"] * a.R - a.R * F_x + a.R * F_roll
             if brake is not None:  # (an anti-lock brake releases with the slip)
                 torque = torque + wheel_law.brake_torque(
-                    brake * wheel_law.abs_release(kappa, a.abs_slip), omega, self.opt.omega_eps_radps, law
+                    brake * wheel_law.abs_release(kappa, w["v_long"], a.abs_slip, eps, law), omega, self.opt.omega_eps_radps, law
                 )
             hs = a.has_spin
             out.update(

@@ -367,6 +367,7 @@ def add_wheel_law_plugin(mspec: mujoco.MjSpec, vehicle: PreparedVehicle, options
         "omega_eps": repr(float(model.omega_eps_radps)),
         "patches": " ".join(repr(float(x)) for x in vehicle.arrays.patches.reshape(-1)),
         "abs_slip": " ".join(repr(float(x)) for x in vehicle.arrays.abs_slip),
+        "mf_x": " ".join(repr(float(x)) for x in params["mf_x"].reshape(-1)),
         "load": options.load,
         "v_eps": repr(float(model.v_eps_mps)),
         "regularisation": model.regularisation,

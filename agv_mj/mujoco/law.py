@@ -167,12 +167,18 @@ class LawConstants:
     F_static: np.ndarray
     c_slip: np.ndarray  # longitudinal slip damping k_spin / tau_slip [N s/m]
     C_kappa: np.ndarray  # longitudinal slip stiffness of a slipping wheel [N], 0: the tie
+    mf_x: np.ndarray  # (n, 10): a Magic Formula tyre's longitudinal and combined-slip coefficients (vehicle/arrays.py)
     patches: np.ndarray  # the floor's patches, rows [X_min, X_max, Y_min, Y_max, mu]
     abs_slip: np.ndarray  # anti-lock brakes: the slip they hold, 0 none
     omega_eps: float  # the brakes' regularisation [rad/s]
     tau_slip_s: float
     v_eps: float
     law: str  # the regularisation
+
+    @property
+    def slip_tyre(self) -> tuple:
+        """A slipping wheel's tyre constants, as :func:`agv_mj.vehicle.wheel_law.slipping_forces` takes them."""
+        return (self.C_kappa, self.C_alpha, self.mf_C, self.mf_E, self.F_static, self.mf_x)
 
     @classmethod
     def of(
@@ -194,6 +200,7 @@ class LawConstants:
             F_static=p["fz"],
             c_slip=c_slip,
             C_kappa=p["c_kappa"],
+            mf_x=p["mf_x"],
             patches=vehicle.arrays.patches,
             abs_slip=vehicle.arrays.abs_slip,
             omega_eps=vehicle.model.omega_eps_radps,
@@ -308,7 +315,7 @@ class WheelLaw:
         kappa = np.zeros(self.n)
         if self.slipping.any():
             kappa = np.where(self.slipping, wheel_law.contact_slip_ratio(k["v_slip"], k["v_long"], eps, law), 0.0)
-            Fx, Fy = wheel_law.slipping_forces(kappa, k["v_lat"], alpha, self.constants.C_kappa, self.C_alpha, F_z, mu, self.k_cn, eps, law)
+            Fx, Fy = wheel_law.slipping_forces(kappa, k["v_lat"], alpha, self.constants.slip_tyre, F_z, mu, self.k_cn, eps, law)
             F_slip, F_lat = np.where(self.slipping, Fx, F_slip), np.where(self.slipping, Fy, F_lat)
         k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy(), kappa=kappa)
         return k
@@ -329,7 +336,9 @@ class WheelLaw:
                 d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
             if self.brake_act[i] >= 0:  # the brake on the spin (a rolling wheel's reaches the ground through the tie)
                 w = d.qvel[ch[0]]
-                T_b = d.ctrl[self.brake_act[i]] * float(wheel_law.abs_release(f["kappa"][i], self.constants.abs_slip[i]))
+                T_b = d.ctrl[self.brake_act[i]] * float(
+                    wheel_law.abs_release(f["kappa"][i], f["v_long"][i], self.constants.abs_slip[i], self.v_eps, self.law)
+                )
                 d.qfrc_passive[ch[0]] += float(wheel_law.brake_torque(T_b, w, self.constants.omega_eps, self.law))
 
     def update_loads(self, d: mujoco.MjData) -> None:

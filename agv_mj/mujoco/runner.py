@@ -212,7 +212,7 @@ def trace_from_sensors(
     F_long = -c.c_slip * v_slip
     if np.any(c.C_kappa > 0):  # a slipping wheel's force is its tyre's (the law's)
         kappa = wheel_law.contact_slip_ratio(v_slip, v_long, eps, law)
-        Fx, Fy = wheel_law.slipping_forces(kappa, v_lat, alpha, c.C_kappa, c.C_alpha, F_z, mu, c.k_cn, eps, law)
+        Fx, Fy = wheel_law.slipping_forces(kappa, v_lat, alpha, c.slip_tyre, F_z, mu, c.k_cn, eps, law)
         F_long, F_lat = np.where(c.C_kappa > 0, Fx, F_long), np.where(c.C_kappa > 0, Fy, F_lat)
     per = {
         "slip_rad": alpha,

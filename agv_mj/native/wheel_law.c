@@ -16,9 +16,9 @@
 //   spin damping the spin joint's damping D moved to the rolling spin:
 //                -D (slip velocity) / R on the spin dof, so MuJoCo's -D omega
 //                becomes -D v_long / R (the slip no longer brakes the motor)
-//   slipping     a wheel with c_kappa > 0 (longitudinal slip, docs/limits.md): no tie; the brush
-//                tyre's combined-slip force at kappa = -(slip velocity) / |v_long|, MuJoCo's spin
-//                damping as it is
+//   slipping     a wheel with c_kappa > 0 (longitudinal slip, docs/limits.md): no tie; the tyre's
+//                combined-slip force (brush, or Magic Formula with mf_x) at kappa = -(slip velocity)
+//                / |v_long|, MuJoCo's spin damping as it is
 //   brake        the control of a zero-gear actuator on the spin joint (N m): -|T_b| sat(omega)
 //                on the spin dof
 // applied at the contact point, the rim's lowest point (below the wheel centre
@@ -53,6 +53,8 @@ static const char kMfC[] = "mf_c";
 static const char kMfE[] = "mf_e";
 static const char kCkappa[] = "c_kappa";
 static const char kAbsSlip[] = "abs_slip";
+static const char kMfX[] = "mf_x";
+#define MF_X 10  // a Magic Formula tyre's longitudinal and combined-slip coefficients per wheel (vehicle/arrays.py mf_x)
 static const char kOmegaEps[] = "omega_eps";
 static const char kPatches[] = "patches";
 #define MAX_PATCHES 64
@@ -64,7 +66,7 @@ static const char kLoad[] = "load";
 static const char kVeps[] = "v_eps";
 static const char kLaw[] = "regularisation";
 
-static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps, kPatches, kAbsSlip};
+static const char* const kAttributes[] = {kCornering, kKcn, kMu, kMfC, kMfE, kCkappa, kK1, kK2, kTauSlip, kFz, kLoad, kVeps, kLaw, kOmegaEps, kPatches, kAbsSlip, kMfX};
 enum { kNumAttributes = sizeof(kAttributes) / sizeof(kAttributes[0]) };
 
 // One wheel of an instance.
@@ -77,6 +79,7 @@ typedef struct {
   mjtNum mu, mf_C, mf_E;               // the friction-limited tyre (optional attributes): mu 0 linear, mf_c 0 brush
   mjtNum c_kappa;                      // longitudinal slip stiffness (optional): 0, the tie
   mjtNum abs_slip;                     // anti-lock brake (optional): the slip it holds, 0 none
+  mjtNum mf_x[MF_X];                   // Magic Formula with slip (optional): C_x, E_x, r_Bx1 ... r_Ey1
   int brake;                           // the wheel's brake actuator, -1: none
 } Wheel;
 
@@ -173,6 +176,29 @@ static int read_wheel_numbers(const mjModel* m, int instance, const char* key, m
   if (n != c->nwheel) {
     snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' has %d numbers but the instance is on %d wheel bodies; give one number per wheel body, in the order the bodies appear in the model",
              PLUGIN_NAME, key, n, c->nwheel);
+    return 0;
+  }
+  return 1;
+}
+
+// A Magic Formula tyre's coefficients (optional; absent or empty: none): MF_X finite numbers per wheel body.
+static int read_mf_x(const mjModel* m, int instance, Config* c, Message* msg) {
+  const char* v = mj_getPluginConfig(m, instance, kMfX);
+  if (!v || !v[0]) return 1;
+  const char* p = v;
+  int n = 0, bad = 0;
+  double x;
+  while (next_number(&p, &x, &bad)) {
+    if (bad) {
+      snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s': value %d is not a finite number", PLUGIN_NAME, kMfX, n + 1);
+      return 0;
+    }
+    if (n < MF_X * c->nwheel) c->wheel[n / MF_X].mf_x[n % MF_X] = x;  // never past the wheels
+    n++;
+  }
+  if (n != MF_X * c->nwheel) {
+    snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' has %d numbers; give %d per wheel body (%d bodies): C_x E_x r_Bx1 r_Bx2 r_Cx1 r_Ex1 r_By1 r_By2 r_Cy1 r_Ey1",
+             PLUGIN_NAME, kMfX, n, MF_X, c->nwheel);
     return 0;
   }
   return 1;
@@ -342,10 +368,16 @@ static int parse_config(const mjModel* m, int instance, Config* c, Message* msg)
   if (!read_choice(m, instance, kLoad, "prescribed", "contact", &c->contact_load, msg)) return 0;
   if (!read_choice(m, instance, kLaw, "compact", "smooth", &c->law, msg)) return 0;
   if (!read_patches(m, instance, c, msg)) return 0;
+  if (!read_mf_x(m, instance, c, msg)) return 0;
   for (int g = 0; g < m->ngeom; g++) c->wheel_of_geom[g] = -1;
   int used = 0;
   for (int i = 0; i < c->nwheel; i++) {
     Wheel* w = c->wheel + i;
+    if (w->mf_C > 0 && w->c_kappa > 0 && !(w->mf_x[0] >= 1.0)) {
+      snprintf(msg->text, sizeof(msg->text), "%s: wheel body %d has a Magic Formula tyre with slip (mf_c, c_kappa > 0) but attribute '%s' gives it C_x = %g; give C_x >= 1 and the combined-slip coefficients (agv-mj writes them)",
+               PLUGIN_NAME, i + 1, kMfX, w->mf_x[0]);
+      return 0;
+    }
     w->radius = m->geom_size[3 * w->geom];
     w->c_slip = spin_inertia(m, w->body) / (w->radius * w->radius) / tau;
     w->spin_damping = m->dof_damping[m->jnt_dofadr[m->body_jntadr[w->body]]];
@@ -494,10 +526,10 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     mjtNum F_slip = -wh->c_slip * v_slip;
     const int slipping = wh->c_kappa > 0;
     mjtNum kappa = 0.0;
-    if (slipping) {  // the brush tyre under combined slip (vehicle/wheel_law.py slipping_forces)
+    if (slipping) {  // the tyre under combined slip (vehicle/wheel_law.py slipping_forces)
       mjtNum Fx, Fy;
       kappa = -v_slip / agv_soft_abs(v_long, eps, c->law);
-      agv_combined_brush(kappa, alpha, wh->c_kappa, wh->cornering, Fz, mu, &Fx, &Fy);
+      agv_slip_force(kappa, alpha, wh->c_kappa, wh->cornering, Fz, mu, wh->mf_C, wh->mf_E, wh->fz, wh->mf_x, &Fx, &Fy);
       F_slip = Fx;
       F_lat = Fy + -wh->k_cn * Fz * agv_sat(v_lat, eps, c->law);
     }
@@ -522,7 +554,7 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     if (!slipping) d->qfrc_passive[chain[0]] -= wh->spin_damping * v_slip / R;
     // The brake on the spin (a rolling wheel's reaches the ground through the tie).
     if (wh->brake >= 0)  // (an anti-lock brake releases with the slip)
-      d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake] * agv_abs_release(kappa, wh->abs_slip), d->qvel[chain[0]], c->omega_eps, c->law);
+      d->qfrc_passive[chain[0]] += agv_brake_torque(d->ctrl[wh->brake] * agv_abs_release(kappa, v_long, wh->abs_slip, eps, c->law), d->qvel[chain[0]], c->omega_eps, c->law);
   }
 }
 

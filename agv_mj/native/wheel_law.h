@@ -63,16 +63,48 @@ static inline void agv_combined_brush(double kappa, double alpha, double C_kappa
   *Fy = -G * sy;
 }
 
+// A Magic Formula combined-slip weighting (vehicle/wheel_law.py _weight): cos(C atan(B s - E (B s - atan(B s)))), at least 0.
+static inline double agv_mf_weight(double s, double B, double C, double E) {
+  const double Bs = B * s;
+  const double G = cos(C * atan(Bs - E * (Bs - atan(Bs))));
+  return G > 0.0 ? G : 0.0;
+}
+
+// The Magic Formula tyre under combined slip (vehicle/wheel_law.py magic_formula_combined): F_x = G_xa F_x0, F_y = G_yk F_y0;
+// x = C_x, E_x, r_Bx1, r_Bx2, r_Cx1, r_Ex1, r_By1, r_By2, r_Cy1, r_Ey1.
+static inline void agv_mf_combined(double kappa, double alpha, double C_kappa, double C_alpha, double fz, double mu, double mf_C, double mf_E, double fz0,
+                                   const double* x, double* Fx, double* Fy) {
+  const double Fy0 = agv_tyre_force(alpha, C_alpha, fz, mu, mf_C, mf_E, fz0);
+  double Fx0 = 0.0;
+  if (fz0 > 0.0 && mu > 0.0 && x[0] > 0.0) {
+    const double Bk = C_kappa / (x[0] * mu * fz0) * kappa;
+    Fx0 = mu * (fz > 0.0 ? fz : 0.0) * sin(x[0] * atan(Bk - x[1] * (Bk - atan(Bk))));
+  }
+  *Fx = agv_mf_weight(alpha, x[2] * cos(atan(x[3] * kappa)), x[4], x[5]) * Fx0;
+  *Fy = agv_mf_weight(kappa, x[6] * cos(atan(x[7] * alpha)), x[8], x[9]) * Fy0;
+}
+
+// A slipping wheel's tyre force (vehicle/wheel_law.py combined_force): the Magic Formula's where mf_C > 0, else the brush's.
+static inline void agv_slip_force(double kappa, double alpha, double C_kappa, double C_alpha, double fz, double mu, double mf_C, double mf_E, double fz0,
+                                  const double* mf_x, double* Fx, double* Fy) {
+  if (mf_C > 0.0)
+    agv_mf_combined(kappa, alpha, C_kappa, C_alpha, fz, mu, mf_C, mf_E, fz0, mf_x, Fx, Fy);
+  else
+    agv_combined_brush(kappa, alpha, C_kappa, C_alpha, fz, mu, Fx, Fy);
+}
+
 // Longitudinal slip (R omega - v_long) / |v_long|, |.| regularised as in the slip angle.
 static inline double agv_slip_ratio(double omega, double v_long, double radius, double eps, int law) {
   return (radius * omega - v_long) / agv_soft_abs(v_long, eps, law);
 }
 
-// The share of the brake torque an ideal anti-lock brake applies (vehicle/wheel_law.py abs_release): 1 up to |kappa| = abs_slip,
-// linearly to 0 at twice it; 1 without anti-lock (abs_slip 0).
-static inline double agv_abs_release(double kappa, double abs_slip) {
+// The share of the brake torque an ideal anti-lock brake applies (vehicle/wheel_law.py abs_release): with the braking slip
+// s = -kappa sat(v_long) (the wheel slower than the ground), 1 up to s = abs_slip, linearly to 0 at twice it; 1 for a wheel
+// that spins faster than the ground (s <= 0) and without anti-lock (abs_slip 0).
+static inline double agv_abs_release(double kappa, double v_long, double abs_slip, double eps, int law) {
   if (!(abs_slip > 0.0)) return 1.0;
-  const double share = 2.0 - fabs(kappa) / abs_slip;
+  const double s = -kappa * agv_sat(v_long, eps, law);
+  const double share = 2.0 - (s > 0.0 ? s : 0.0) / abs_slip;
   return share < 0.0 ? 0.0 : (share > 1.0 ? 1.0 : share);
 }
 

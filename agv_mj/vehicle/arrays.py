@@ -104,6 +104,11 @@ class VehicleArrays:
         # Magic Formula: its shape C (0: not one) and curvature E.
         self.mf_C = f(lambda u: u.tyre.shape_C if u.tyre is not None and u.tyre.model == "magic_formula" else 0.0)
         self.mf_E = f(lambda u: u.tyre.curvature_E if u.tyre is not None and u.tyre.model == "magic_formula" else 0.0)
+        # Its longitudinal shape and curvature and the combined-slip weighting, (n, 10): C_x, E_x, r_Bx1 ... r_Ey1 (0 elsewhere).
+        self.mf_x = np.array(
+            [(u.tyre.shape_Cx, u.tyre.curvature_Ex, *u.tyre.combined.row()) if self.mf_C[i] > 0 else (0.0,) * 10 for i, u in enumerate(us)],
+            dtype=float,
+        ).reshape(n, 10)
         self.k1 = f(lambda u: u.rolling_resistance.k1)
         self.k2 = f(lambda u: u.rolling_resistance.k2_s_per_m)
         mot = lambda g: f(lambda u: g(u.motor) if u.motor else 0.0)  # noqa: E731
@@ -115,7 +120,7 @@ class VehicleArrays:
         self.k_e = mot(lambda m: m.back_emf_Vs_per_rad or 0.0)
         self.R_a = mot(lambda m: m.resistance_ohm or 1.0)
         self.I_B = f(lambda u: u.spin_inertia_kgm2)
-        # Longitudinal slip (a brush tyre with slip_stiffness_N): the wheel's spin is a state (docs/limits.md); C_kappa 0 elsewhere.
+        # Longitudinal slip (a tyre with slip_stiffness_N): the wheel's spin is a state (docs/limits.md); C_kappa 0 elsewhere.
         self.C_kappa = f(lambda u: u.tyre.slip_stiffness_N if has_slip(u.tyre) else 0.0)
         self.has_spin = self.C_kappa > 0
         self.spin_idx = np.flatnonzero(self.has_spin)

@@ -88,6 +88,7 @@ class PreparedVehicle:
             "mf_c": a.mf_C,
             "mf_e": a.mf_E,
             "c_kappa": a.C_kappa,
+            "mf_x": a.mf_x,  # (n, 10): written row by row
             "k1": a.k1,
             "k2": a.k2,
             "fz": a.F_static,

@@ -116,6 +116,44 @@ def combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu):
     return G * sx, -G * sy
 
 
+def _weight(s, B, C, E):
+    """A Magic Formula combined-slip weighting ``cos(C atan(B s - E (B s - atan(B s))))``, clipped at 0 (a weighting never turns
+    a force against its pure-slip sign: Pacejka's cosine with ``C > 1`` would, at slips far past a fit)."""
+    Bs = B * s
+    return np.maximum(np.cos(C * np.arctan(Bs - E * (Bs - np.arctan(Bs)))), 0.0)
+
+
+def magic_formula_combined(kappa, alpha, C_kappa, C_alpha, F_z, mu, mf_C, mf_E, F_z0, mf_x):
+    """The Magic Formula tyre's ground force ``(F_x, F_y)`` [N] under combined slip (Pacejka, *Tire and Vehicle Dynamics*, 3rd
+    ed., sec. 4.3.2, camber and shifts 0; docs/limits.md).
+
+    Pure slip: ``F_y0`` is :func:`lateral_force`'s Magic Formula, ``F_x0 = mu F_z sin(C_x atan(B_x kappa - E_x (B_x kappa -
+    atan(B_x kappa))))`` with ``B_x = C_kappa / (C_x mu F_z0)`` (slope ``C_kappa F_z / F_z0``, as the side force's). Combined:
+    ``F_x = G_xa(alpha) F_x0``, ``F_y = G_yk(kappa) F_y0``, the weightings :func:`_weight` with ``B_xa = r_Bx1 cos(atan(r_Bx2
+    kappa))``, ``B_yk = r_By1 cos(atan(r_By2 alpha))``. ``mf_x[..., :]`` = ``C_x, E_x, r_Bx1, r_Bx2, r_Cx1, r_Ex1, r_By1, r_By2,
+    r_Cy1, r_Ey1`` (vehicle/arrays.py). A wheel without load, or without static load to scale, carries no force.
+    """
+    C_x, E_x, rBx1, rBx2, rCx1, rEx1, rBy1, rBy2, rCy1, rEy1 = (mf_x[..., k] for k in range(10))
+    F_y0 = lateral_force(alpha, C_alpha, F_z, mu, mf_C, mf_E, F_z0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = (F_z0 > 0) & (mu > 0) & (C_x > 0)
+        Bk = C_kappa / np.where(ok, C_x * mu * F_z0, 1.0) * kappa
+        F_x0 = np.where(ok, mu * np.maximum(F_z, 0.0) * np.sin(C_x * np.arctan(Bk - E_x * (Bk - np.arctan(Bk)))), 0.0)
+    G_xa = _weight(alpha, rBx1 * np.cos(np.arctan(rBx2 * kappa)), rCx1, rEx1)
+    G_yk = _weight(kappa, rBy1 * np.cos(np.arctan(rBy2 * alpha)), rCy1, rEy1)
+    return G_xa * F_x0, G_yk * F_y0
+
+
+def combined_force(kappa, alpha, C_kappa, C_alpha, F_z, mu, mf_C=None, mf_E=None, F_z0=None, mf_x=None):
+    """A slipping wheel's tyre force ``(F_x, F_y)`` [N]: :func:`magic_formula_combined` where ``mf_C > 0``, else
+    :func:`combined_brush`."""
+    F_x, F_y = combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu)
+    if mf_C is None or not np.any(mf_C > 0):
+        return F_x, F_y
+    mx, my = magic_formula_combined(kappa, alpha, C_kappa, C_alpha, F_z, mu, mf_C, mf_E, F_z0, mf_x)
+    return np.where(mf_C > 0, mx, F_x), np.where(mf_C > 0, my, F_y)
+
+
 def slip_ratio(omega, v_long, radius, eps, law: str = "compact"):
     """Longitudinal slip ``kappa = (R omega - v_long) / |v_long|`` (driving positive), ``|.|`` regularised as in the slip angle:
     exact from ``eps`` on (compact), 0 for a wheel that neither turns nor moves (no creep at rest: nothing pushes)."""
@@ -128,17 +166,21 @@ def contact_slip_ratio(v_slip, v_long, eps, law: str = "compact"):
     return -v_slip / soft_abs(v_long, eps, law)
 
 
-def slipping_forces(kappa, v_lat, alpha, C_kappa, C_alpha, F_z, mu, k_cn, eps, law: str = "compact"):
-    """``(F_long, F_lat)`` [N] of a slipping wheel at slip ``kappa``: the brush law under combined slip, plus Coulomb side friction."""
-    F_x, F_y = combined_brush(kappa, alpha, C_kappa, C_alpha, F_z, mu)
+def slipping_forces(kappa, v_lat, alpha, tyre, F_z, mu, k_cn, eps, law: str = "compact"):
+    """``(F_long, F_lat)`` [N] of a slipping wheel at slip ``kappa``: its tyre's law under combined slip (:func:`combined_force`,
+    ``tyre = (C_kappa, C_alpha, mf_C, mf_E, F_z0, mf_x)``), plus Coulomb side friction."""
+    C_kappa, C_alpha, mf_C, mf_E, F_z0, mf_x = tyre
+    F_x, F_y = combined_force(kappa, alpha, C_kappa, C_alpha, F_z, mu, mf_C, mf_E, F_z0, mf_x)
     return F_x, F_y + coulomb_side_force(v_lat, F_z, k_cn, eps, law)
 
 
-def abs_release(kappa, abs_slip):
-    """The share of the brake torque an ideal anti-lock brake applies: 1 while ``|kappa| <= abs_slip``, linearly to 0 at twice it;
-    1 where ``abs_slip`` is 0 (no anti-lock)."""
+def abs_release(kappa, v_long, abs_slip, eps, law: str = "compact"):
+    """The share of the brake torque an ideal anti-lock brake applies: with the braking slip ``s = -kappa sat(v_long)`` (the wheel
+    turning slower than the ground moves), 1 while ``s <= abs_slip``, linearly to 0 at twice it; 1 for a wheel that spins faster
+    than the ground (the brake takes slip away) and where ``abs_slip`` is 0 (no anti-lock)."""
+    s = -kappa * sat(v_long, eps, law)
     with np.errstate(divide="ignore", invalid="ignore"):
-        share = np.clip(2.0 - np.abs(kappa) / np.where(abs_slip > 0, abs_slip, 1.0), 0.0, 1.0)
+        share = np.clip(2.0 - np.maximum(s, 0.0) / np.where(abs_slip > 0, abs_slip, 1.0), 0.0, 1.0)
     return np.where(abs_slip > 0, share, 1.0)
 
 
