@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from agv_mj.compare.figure_kit import _panels, _save
+from agv_mj.compare.limits_circle import threshold_figure
 from agv_mj.formats.vehicle import GRAVITY_MPS2
 
 LINEAR = dict(color="k", lw=1.2, ls=":")
@@ -217,4 +218,5 @@ def write_limits(out: Path, case_result, cases: Path) -> list[Path]:
         estop_figure(case_result(cases / "limits_estop.toml"), out / "limits_estop.png"),
         circle_figure(case_result(cases / "limits_circle.toml"), out / "limits_circle.png"),
         lane_change_figure(case_result(cases / "limits_lane_change.toml"), out / "limits_lane_change.png"),
+        threshold_figure(cases.parent / "models", out / "limits_circle_threshold.png"),
     ]
