@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import hashlib
 
 import numpy as np
 
@@ -158,3 +159,12 @@ def single_track_closed_form(spec, arr, U: float):
     u0 = spec.units[0]
     per_ampere = u0.motor.torque_constant_Nm_per_A * u0.motor.gear_ratio / u0.radius_m
     return vr_block, per_ampere, M, px[0], py[0]
+
+
+def digest(trace) -> str:
+    """SHA-256 of a trace's column names and values (bit for bit): tests/data/trace_digests.json holds main be9b802's."""
+    h = hashlib.sha256()
+    for c in trace.names:
+        h.update(c.encode())
+        h.update(np.ascontiguousarray(trace[c], dtype=float).tobytes())
+    return h.hexdigest()

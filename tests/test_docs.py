@@ -5,8 +5,6 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import pytest
-
 from agv_mj.formats.docs import stale
 from agv_mj.formats.reference import declared_paths
 from agv_mj.formats.vehicle import VehicleSpec
@@ -14,9 +12,12 @@ from agv_mj.formats.vehicle import VehicleSpec
 DOCS = Path(__file__).parent.parent / "docs"
 
 
-@pytest.mark.xdist_group("compare")  # the results tables are tests/test_parity.py's runs
 def test_generated_tables_are_current():
-    assert stale(DOCS) == [], "run: python -m agv_mj.formats.docs --write"
+    """Every generated block but docs/compare.md's results and claims, whose rows tests/test_parity.py checks case by case (on
+    the worker that runs the case)."""
+    assert stale(DOCS, skip=("agv_mj.compare.docs:results", "agv_mj.compare.docs:claims")) == [], (
+        "run: python -m agv_mj.formats.docs --write"
+    )
 
 
 def test_every_vehicle_field_is_in_the_reference():

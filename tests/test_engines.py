@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 from pathlib import Path
@@ -19,6 +18,7 @@ from agv_mj.vehicle import stability
 from agv_mj.vehicle.arrays import VehicleArrays
 from agv_mj.vehicle.load import load_spec
 from agv_mj.vehicle.prepared import PreparedVehicle, prepare
+from helpers import digest
 
 ROOT = Path(__file__).parent.parent
 PKG = ROOT / "agv_mj"
@@ -173,14 +173,6 @@ def test_trace_force_columns_equal_the_python_law(base):
 DIGESTS = Path(__file__).parent / "data" / "trace_digests.json"
 
 
-def _digest(trace) -> str:
-    h = hashlib.sha256()
-    for c in trace.names:
-        h.update(c.encode())
-        h.update(np.ascontiguousarray(trace[c], dtype=float).tobytes())
-    return h.hexdigest()
-
-
 @pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "models").glob("*.toml")))  # main's six models
 def test_default_runs_are_bitwise_those_of_main_be9b802(name):
     """Every shipped model's 1 s default run on both engines, bit for bit as main be9b802 gave them (before the prepared vehicle).
@@ -195,28 +187,7 @@ def test_default_runs_are_bitwise_those_of_main_be9b802(name):
     ref = json.loads(DIGESTS.read_text())
     for e in engines.NAMES:
         tr = agv_mj.simulate(name, engine=e, duration_s=1.0)
-        assert _digest(tr) == ref[f"model_{name}/{e}"], f"{name} on {e}: the trace changed"
-
-
-@pytest.mark.xdist_group("compare")  # the cached runs of the shipped cases (agv_mj.compare.docs), on the worker that has them
-def test_parity_runs_are_bitwise_those_of_main_be9b802():
-    """The shipped cases' traces (analytic, MuJoCo at h, h/2, h/4, variants), as docs/compare.md runs them, against main's digests."""
-    from agv_mj.compare import docs
-
-    ref = json.loads(DIGESTS.read_text())
-    checked = 0
-    shipped_then = {k.split("/")[0] for k in ref if not k.startswith("model_")}  # the cases main had
-    for p in sorted((ROOT / "compare").glob("*.toml")):
-        if p.stem not in shipped_then:
-            continue
-        r = docs.case_result(p)
-        got = {f"{p.stem}/analytic": r.analytic, **{f"{p.stem}/mujoco_h{2**k}": m for k, m in enumerate((r.mujoco, *r.refined))}}
-        for n, (a, m) in r.variants.items():
-            got[f"{p.stem}/variant_{n}/analytic"], got[f"{p.stem}/variant_{n}/mujoco"] = a, m
-        for key, tr in got.items():
-            assert _digest(tr) == ref[key], f"{key}: the trace changed"
-            checked += 1
-    assert checked >= 16 * 4
+        assert digest(tr) == ref[f"model_{name}/{e}"], f"{name} on {e}: the trace changed"
 
 
 def test_a_prepared_vehicle_caches_what_it_derives():

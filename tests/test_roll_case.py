@@ -13,7 +13,7 @@ ROOT = Path(__file__).parent.parent
 G = 9.81  # the vehicle files' gravity (agv_mj.formats.vehicle.GRAVITY_MPS2)
 
 
-@pytest.mark.xdist_group("compare")  # the cached runs of the shipped cases (agv_mj.compare.docs), on the worker that has them
+@pytest.mark.xdist_group("case:six_wheel_roll")  # the case's cached runs (agv_mj.compare.docs), on the worker that has them
 def test_steady_roll_equals_the_closed_form_on_both_engines():
     """Eq. 3.14 (ISO 8855) with p = p' = v' = r' = 0: (C_phi - m_s g h_s) phi = m_s h_s u r. The turn settles by 6 s."""
     r = case_result(ROOT / "compare" / "six_wheel_roll.toml")

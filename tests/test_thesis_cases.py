@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from agv_mj.analytic.run import simulate as analytic_run
-from agv_mj.compare.case import load_case
-from agv_mj.compare.run import compare, convergence_rows, run_analytic, run_mujoco
+from agv_mj.compare.docs import case_result
+from agv_mj.compare.run import convergence_rows
 from agv_mj.formats.signals import Schedule, Signal
 from agv_mj.formats.vehicle import GRAVITY_MPS2
 from agv_mj.mujoco.simulator import simulate as mujoco_run
@@ -48,11 +48,12 @@ def test_concic3_4A_straight_steady_speed_is_the_closed_form():
     assert abs(a["u_mps"][-1] - a["u_mps"][-50]) < 1e-9
 
 
+@pytest.mark.xdist_group("case:concic2_thesis")  # the case's cached runs (agv_mj.compare.docs), on the worker that has them
 def test_concic2_yaw_rates_agree_over_10s():
     """Issue: CONCIC-2 over 10 s, the engines' yaw rates within 0.5 % at the end (4.4 % before the units' masses moved with them)."""
-    case = load_case(ROOT / "compare" / "concic2_thesis.toml")
-    assert case.duration_s == 10.0
-    a, m = run_analytic(case), run_mujoco(case)
+    result = case_result(ROOT / "compare" / "concic2_thesis.toml")
+    assert result.case.duration_s == 10.0
+    a, m = result.analytic, result.mujoco  # run_analytic and run_mujoco of the case
     r_a, r_m = a["r_radps"][-1], m["r_radps"][-1]
     assert abs(r_a) > 0.1
     assert abs(r_m - r_a) < 0.005 * abs(r_a)
@@ -60,9 +61,10 @@ def test_concic2_yaw_rates_agree_over_10s():
 
 @pytest.fixture(scope="module")
 def concic3_4A():
-    return compare(load_case(ROOT / "compare" / "concic3_4A.toml"))
+    return case_result(ROOT / "compare" / "concic3_4A.toml")  # compare() of the case, cached per process
 
 
+@pytest.mark.xdist_group("case:concic3_4A")  # the case's cached runs, on the worker that has them
 def test_concic3_4A_yaw_rate_error_is_small_after_the_steering_step(concic3_4A):
     """Issue: yaw-rate max error under 5 % of the signal's range with ideal steering in both engines (74 % with a servo in MuJoCo only)."""
     res = concic3_4A
@@ -72,6 +74,7 @@ def test_concic3_4A_yaw_rate_error_is_small_after_the_steering_step(concic3_4A):
     assert err < 0.05 * np.ptp(r_a)
 
 
+@pytest.mark.xdist_group("case:concic3_4A")
 def test_concic3_4A_error_shrinks_with_the_mujoco_step(concic3_4A):
     rows = convergence_rows(concic3_4A, signals=("r_radps", "u_mps"))
     for s in ("r_radps_max", "u_mps_max", "r_radps_rms"):

@@ -170,7 +170,7 @@ def test_exact_reading_needs_ideal_steering():
         agv_mj.prepare(_vehicle_b(ModelOptions()).spec, model=ModelOptions(type_b="exact", steering="servo"))
 
 
-@pytest.mark.xdist_group("compare")  # the cached runs of the shipped cases (agv_mj.compare.docs), on the worker that has them
+@pytest.mark.xdist_group("case:four_ds_type_b")  # the case's cached runs (agv_mj.compare.docs), on the worker that has them
 def test_the_shipped_case_tells_the_readings_apart():
     """compare/four_ds_type_b.toml passes its budget with the exact reading (tests/test_parity.py); with the thesis's
     planar reading the same comparison fails it: the budget sees the millimetres the contact point moves."""

@@ -42,13 +42,28 @@ def render(target: str, prefix: str = "") -> str:
     return obj(prefix) if prefix else obj()
 
 
-def refresh(text: str) -> str:
-    return BLOCK.sub(lambda m: m.group(1) + render(m.group("target"), m.group("prefix") or "") + m.group(5), text)
+def refresh(text: str, skip: tuple[str, ...] = ()) -> str:
+    """``text`` with every generated block rendered anew (those whose target is in ``skip`` left as they are)."""
+
+    def one(m):
+        if m.group("target") in skip:
+            return m.group(0)
+        return m.group(1) + render(m.group("target"), m.group("prefix") or "") + m.group(5)
+
+    return BLOCK.sub(one, text)
 
 
-def stale(folder: Path = DOCS) -> list[str]:
-    """The markdown files whose generated blocks differ from what the declarations give."""
-    return [str(p) for p in sorted(folder.glob("*.md")) if refresh(p.read_text()) != p.read_text()]
+def stale(folder: Path = DOCS, skip: tuple[str, ...] = ()) -> list[str]:
+    """The markdown files whose generated blocks differ from what the declarations give (``skip``: targets not rendered)."""
+    return [str(p) for p in sorted(folder.glob("*.md")) if refresh(p.read_text(), skip) != p.read_text()]
+
+
+def block(text: str, target: str) -> list[str]:
+    """The lines of the generated block of ``target`` in ``text`` (empty when there is none)."""
+    for m in BLOCK.finditer(text):
+        if m.group("target") == target:
+            return m.group("body").splitlines()
+    return []
 
 
 def main(argv=None) -> int:
