@@ -60,8 +60,11 @@ def _spec(name):
         from agv_mj.formats.forces import Floor, FloorPatch
 
         spec = _spec("four_ds_slip")
-        tyre = MagicFormulaTyre(mu=0.1, slip_stiffness_N=5000.0, curvature_Ex=0.3)
-        spec = replace(spec, units=tuple(replace(u, tyre=tyre) for u in spec.units))
+        tyres = {
+            "front": MagicFormulaTyre(mu=0.1, slip_stiffness_N=5000.0, curvature_Ex=0.3),
+            "rear": MagicFormulaTyre(mu=0.1, slip_stiffness_N=5000.0),
+        }
+        spec = replace(spec, units=tuple(replace(u, tyre=tyres[u.name.split("_")[0]]) for u in spec.units))  # (rear: E_x 0)
         patches = (FloorPatch(x_m=(-1.0, 9.0), y_m=(0.0, 2.0), mu=0.02), FloorPatch(x_m=(-1.0, 0.1), y_m=(-2.0, 0.0), mu=0.3))
         return replace(spec, floor=Floor(patches=patches))
     if name == "four_ds_slip":

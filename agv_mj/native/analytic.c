@@ -336,9 +336,10 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     // The floor's friction at the contact point's world position (its patches), else the tyre's.
     const double mu = m->npatch ? agv_floor_mu(q[IX] + (cth * g->px[i] - sth * g->py[i]), q[IY] + (sth * g->px[i] + cth * g->py[i]), m->mu[i], m->npatch, m->patch)
                                 : m->mu[i];
-    double F_n = agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], mu, m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
     double F_roll = agv_rolling_force(v_long, speed, Fz[i], m->k1[i], m->k2[i], eps, law);
     const int sc = spin_col[i];
+    // The side-force law (a slipping wheel's side force is its tyre's under combined slip, below).
+    double F_n = sc >= 0 ? 0.0 : agv_lateral_force(alpha, m->C_alpha[i], v_lat, Fz[i], m->k_cn[i], mu, m->mf_C[i], m->mf_E[i], m->F_static[i], eps, law);
     const double omega = sc >= 0 ? q[sc] : v_long / m->R[i];
     double current = current_in[i];
     if (use_voltage[i]) current = agv_voltage_to_current(voltage[i], omega, m->N[i], m->k_e[i], m->R_a[i]);

@@ -521,17 +521,18 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
     const mjtNum alpha = wh->cornering != 0 ? agv_slip_angle(v_long, v_lat, eps, c->law) : 0.0;
     // The floor's friction at the contact point's world position (its patches), else the tyre's.
     const mjtNum mu = c->npatch ? agv_floor_mu(xpos[0] + off[0], xpos[1] + off[1], wh->mu, c->npatch, c->patch) : wh->mu;
-    mjtNum F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
     const mjtNum F_roll = agv_rolling_force(v_long, speed, Fz, wh->k1, wh->k2, eps, c->law);
-    mjtNum F_slip = -wh->c_slip * v_slip;
     const int slipping = wh->c_kappa > 0;
-    mjtNum kappa = 0.0;
+    mjtNum F_slip, F_lat, kappa = 0.0;
     if (slipping) {  // the tyre under combined slip (vehicle/wheel_law.py slipping_forces)
       mjtNum Fx, Fy;
       kappa = -v_slip / agv_soft_abs(v_long, eps, c->law);
       agv_slip_force(kappa, alpha, wh->c_kappa, wh->cornering, Fz, mu, wh->mf_C, wh->mf_E, wh->fz, wh->mf_x, &Fx, &Fy);
       F_slip = Fx;
       F_lat = Fy + -wh->k_cn * Fz * agv_sat(v_lat, eps, c->law);
+    } else {  // the side-force law and the stiff tie
+      F_lat = agv_lateral_force(alpha, wh->cornering, v_lat, Fz, wh->k_cn, mu, wh->mf_C, wh->mf_E, wh->fz, eps, c->law);
+      F_slip = -wh->c_slip * v_slip;
     }
     mjtNum force[3], torque[3];
     for (int k = 0; k < 3; k++) {

@@ -66,7 +66,7 @@ static inline void agv_combined_brush(double kappa, double alpha, double C_kappa
 // A Magic Formula combined-slip weighting (vehicle/wheel_law.py _weight): cos(C atan(B s - E (B s - atan(B s)))), at least 0.
 static inline double agv_mf_weight(double s, double B, double C, double E) {
   const double Bs = B * s;
-  const double G = cos(C * atan(Bs - E * (Bs - atan(Bs))));
+  const double G = cos(C * atan(E == 0.0 ? Bs : Bs - E * (Bs - atan(Bs))));  // (E = 0: the same number, one atan fewer)
   return G > 0.0 ? G : 0.0;
 }
 
@@ -78,10 +78,11 @@ static inline void agv_mf_combined(double kappa, double alpha, double C_kappa, d
   double Fx0 = 0.0;
   if (fz0 > 0.0 && mu > 0.0 && x[0] > 0.0) {
     const double Bk = C_kappa / (x[0] * mu * fz0) * kappa;
-    Fx0 = mu * (fz > 0.0 ? fz : 0.0) * sin(x[0] * atan(Bk - x[1] * (Bk - atan(Bk))));
+    Fx0 = mu * (fz > 0.0 ? fz : 0.0) * sin(x[0] * atan(x[1] == 0.0 ? Bk : Bk - x[1] * (Bk - atan(Bk))));
   }
-  *Fx = agv_mf_weight(alpha, x[2] * cos(atan(x[3] * kappa)), x[4], x[5]) * Fx0;
-  *Fy = agv_mf_weight(kappa, x[6] * cos(atan(x[7] * alpha)), x[8], x[9]) * Fy0;
+  const double bk = x[3] * kappa, ba = x[7] * alpha;  // cos(atan(b)) = 1 / sqrt(1 + b^2)
+  *Fx = agv_mf_weight(alpha, x[2] / sqrt(1.0 + bk * bk), x[4], x[5]) * Fx0;
+  *Fy = agv_mf_weight(kappa, x[6] / sqrt(1.0 + ba * ba), x[8], x[9]) * Fy0;
 }
 
 // A slipping wheel's tyre force (vehicle/wheel_law.py combined_force): the Magic Formula's where mf_C > 0, else the brush's.

@@ -139,8 +139,9 @@ def magic_formula_combined(kappa, alpha, C_kappa, C_alpha, F_z, mu, mf_C, mf_E, 
         ok = (F_z0 > 0) & (mu > 0) & (C_x > 0)
         Bk = C_kappa / np.where(ok, C_x * mu * F_z0, 1.0) * kappa
         F_x0 = np.where(ok, mu * np.maximum(F_z, 0.0) * np.sin(C_x * np.arctan(Bk - E_x * (Bk - np.arctan(Bk)))), 0.0)
-    G_xa = _weight(alpha, rBx1 * np.cos(np.arctan(rBx2 * kappa)), rCx1, rEx1)
-    G_yk = _weight(kappa, rBy1 * np.cos(np.arctan(rBy2 * alpha)), rCy1, rEy1)
+    bk, ba = rBx2 * kappa, rBy2 * alpha  # cos(atan(b)) = 1 / sqrt(1 + b^2)
+    G_xa = _weight(alpha, rBx1 / np.sqrt(1.0 + bk * bk), rCx1, rEx1)
+    G_yk = _weight(kappa, rBy1 / np.sqrt(1.0 + ba * ba), rCy1, rEy1)
     return G_xa * F_x0, G_yk * F_y0
 
 
