@@ -237,6 +237,23 @@ def test_interrupted_write_leaves_the_old_output_and_no_temporary_file(tmp_path)
     assert not [p for p in tmp_path.iterdir() if p.name != "t.npz"]
 
 
+def test_an_interrupt_at_any_moment_of_the_start_is_one_line(tmp_path):
+    """Ctrl-C while the commands load, while mujoco imports (its C init turns the KeyboardInterrupt into an ImportError) or
+    while the run starts: exit 130 and one line, never a traceback, an internal error or a run that goes on (a 60 s run)."""
+    code = (
+        "import os, signal, sys, threading\n"
+        "from agv_mj.cli import main\n"
+        "threading.Timer(float(sys.argv[1]), lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
+        f"raise SystemExit(main(['simulate', 'concic2', '--analytic-engine', 'numpy', '-o', {str(tmp_path / 't.npz')!r}, "
+        "'--duration', '60']))\n"
+    )
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(d)], stderr=subprocess.PIPE, text=True) for d in (0.05, 0.1, 0.2, 0.3, 0.5)]
+    for p in procs:
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 130 and err.strip() == "interrupted: nothing was written", (p.args[-1], p.returncode, err)
+    assert not list(tmp_path.iterdir())
+
+
 def test_sigterm_is_handled_like_an_interrupt(tmp_path):
     out = tmp_path / "t.npz"
     p = subprocess.Popen(

@@ -13,6 +13,7 @@ import os
 import signal
 import sys
 
+from agv_mj.cli.progress import INTERRUPTED
 from agv_mj.errors import EngineError, SpecError
 
 EXIT_BAD_INPUT = 2
@@ -66,14 +67,17 @@ def _drop_stdout() -> None:
         pass
 
 
-def _terminate(signum, frame):
+def _interrupt(signum, frame):
+    INTERRUPTED.set()  # (raised again at the run's next progress report, should this one be lost)
     raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate) if hasattr(signal, "SIGTERM") else None
+    INTERRUPTED.clear()
+    handled = [s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None]
+    previous = {s: signal.signal(s, _interrupt) for s in handled}
     try:
+        args = build_parser().parse_args(argv)  # (inside: an interrupt while the commands load is one line too)
         rc = args.func(args)
         if sys.stdout is not None:  # None: started with stdout closed; print() then drops what it is given
             sys.stdout.flush()  # a full stdout (> /dev/full) fails here, inside the handlers below
@@ -101,6 +105,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e.filename or 'the output'}: {e.strerror or e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as e:  # a bug: one line for the user, the traceback on request
+        if INTERRUPTED.is_set():  # the interrupt, turned into another error by C code it reached (import mujoco: ImportError)
+            print("interrupted: nothing was written", file=sys.stderr)
+            return EXIT_INTERRUPTED
         if os.environ.get("AGV_MJ_DEBUG"):
             raise
         print(
@@ -110,8 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         return EXIT_INTERNAL
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import sys
+import threading
 import time
+
+# Set by the CLI's SIGINT and SIGTERM handler. The KeyboardInterrupt it raises can be lost where Python cannot pass it on (a
+# finaliser, a callback from C); every progress report raises it again, so a run still stops at its next report.
+INTERRUPTED = threading.Event()
 
 
 class ProgressBar:
@@ -16,6 +21,8 @@ class ProgressBar:
         self.t0 = time.perf_counter()
 
     def __call__(self, frac: float) -> None:
+        if INTERRUPTED.is_set():
+            raise KeyboardInterrupt
         if not self.enabled:
             return
         n = int(30 * frac)
