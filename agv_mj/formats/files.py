@@ -11,7 +11,9 @@ written at all (and is not one of the command's inputs).
 from __future__ import annotations
 
 import os
+import signal
 import tempfile
+import threading
 import tomllib
 from contextlib import contextmanager
 from pathlib import Path
@@ -58,20 +60,52 @@ class OutputError(SpecError):
 
 
 @contextmanager
+def deferred_interrupts():
+    """Hold SIGINT and SIGTERM over a few system calls that must run together (make a temporary file and take it over): one
+    that comes meanwhile is delivered after them, to the handler that was in place. Outside the main thread, nothing is held
+    (Python runs its signal handlers there only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    signals = [s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None]
+    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum)) for s in signals}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if held:
+            handler = previous[held[0]]
+            if callable(handler):
+                handler(held[0], None)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), held[0])
+
+
+def _new_temporary(path: Path, suffix: str, made: list) -> None:
+    """Make a new empty file beside ``path`` (``.name.XXXX<suffix>``) and append it to ``made`` without an interrupt in
+    between (the caller removes what ``made`` holds if anything fails, the held interrupt included)."""
+    with deferred_interrupts():
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+        os.close(fd)
+        made.append(Path(tmp))
+
+
+@contextmanager
 def _temporary_beside(path: Path):
+    made: list[Path] = []  # the temporary file, once it exists: removed on any failure or interrupt from then on
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    except OSError as e:
-        raise OutputError([Problem(str(path), "", None, f"cannot be written there: {e.strerror or e}")]) from None
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
-        yield tmp
-    except OSError as e:  # the content could not be written (ENOSPC, EIO, ...): nothing is left behind
-        tmp.unlink(missing_ok=True)
-        raise OutputError([Problem(str(path), "", None, f"cannot be written: {e.strerror or e}")]) from None
+        _new_temporary(path, ".part", made)
+        yield made[0]
+    except OSError as e:  # the place takes no new file, or the content could not be written (ENOSPC, EIO, ...)
+        for p in made:
+            p.unlink(missing_ok=True)
+        what = "cannot be written" if made else "cannot be written there"
+        raise OutputError([Problem(str(path), "", None, f"{what}: {e.strerror or e}")]) from None
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        for p in made:
+            p.unlink(missing_ok=True)
         raise
 
 
@@ -119,9 +153,10 @@ def check_output(path: str | Path | None, *, flag: str, suffixes: Iterable[str] 
     if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         return [Problem("command line", flag, file, "cannot be written (permission denied)")]
     try:  # the place must take a new file (the temporary one beside it): /proc, a read-only mount, a full inode table do not
-        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(probe)
+        with deferred_interrupts():  # (an interrupt between making and removing the probe would leave it)
+            made: list[Path] = []
+            _new_temporary(parent / p.name, ".probe", made)
+            os.unlink(made[0])
     except OSError as e:
         return [Problem("command line", flag, file, f"cannot be written there: {e.strerror or e}")]
     for inp in inputs:
