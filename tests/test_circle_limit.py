@@ -24,7 +24,7 @@ R, MU, RAMP, HOLD = 3.5, 0.1, 20.0, 12.0
 def _run(engine, fraction):
     v_c = critical_speed(MU, R)
     tr = engines.simulate(SPEC, circle_inputs(SPEC, R, fraction * v_c, RAMP), engine=engine, duration_s=RAMP + HOLD, output_dt_s=0.05)
-    return tr, circle_state(tr, R), v_c
+    return tr, circle_state(tr), v_c
 
 
 def _acceleration(tr):

@@ -15,6 +15,7 @@ import sys
 
 from agv_mj.cli.progress import INTERRUPTED
 from agv_mj.errors import EngineError, SpecError
+from agv_mj.formats.files import INTERRUPT_SIGNALS
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -74,8 +75,7 @@ def _interrupt(signum, frame):
 
 def main(argv: list[str] | None = None) -> int:
     INTERRUPTED.clear()
-    handled = [s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None]
-    previous = {s: signal.signal(s, _interrupt) for s in handled}
+    previous = {s: signal.signal(s, _interrupt) for s in INTERRUPT_SIGNALS}
     try:
         args = build_parser().parse_args(argv)  # (inside: an interrupt while the commands load is one line too)
         rc = args.func(args)

@@ -31,7 +31,7 @@ def circle_inputs(vehicle, radius_m: float, speed_mps: float, ramp_s: float) -> 
     steer, volt = {}, {}
     for i, u in enumerate(spec.units):
         delta = 0.0
-        for _ in range(60):  # the contact point moves with the steering (Type A offset d): a fixed point, contracting fast
+        for _ in range(60 if u.steered else 1):  # the contact point moves with the steering (Type A offset d): a fixed point
             x = a.ax[i] + a.d[i] * (a.c1[i] * np.cos(delta) - a.c2[i] * np.sin(delta))
             y = a.ay[i] + a.d[i] * (a.c1[i] * np.sin(delta) + a.c2[i] * np.cos(delta))
             delta = np.arctan2(x, radius_m - y) if u.steered else 0.0
@@ -48,19 +48,14 @@ def circle_inputs(vehicle, radius_m: float, speed_mps: float, ramp_s: float) -> 
     return Schedule(steer_rad=steer, voltage_V=volt)
 
 
-def circle_state(trace, radius_m: float) -> dict[str, np.ndarray]:
-    """Per sample: the speed ``U`` [m/s], the body's side slip ``beta = atan2(v, u)`` [rad], the path radius ``U / r`` [m] (of a
-    steady turn) and the distance from the circle's centre [m]."""
+def circle_state(trace) -> dict[str, np.ndarray]:
+    """Per sample: the speed ``U`` [m/s], the body's side slip ``beta = atan2(v, u)`` [rad] and the path radius ``U / r`` [m] (of a
+    steady turn)."""
     u, v, r = trace["u_mps"], trace["v_mps"], trace["r_radps"]
     U = np.hypot(u, v)
     with np.errstate(divide="ignore", invalid="ignore"):
         path = np.where(r != 0, U / r, np.inf)
-    return dict(
-        speed_mps=U,
-        side_slip_rad=np.arctan2(v, u),
-        path_radius_m=path,
-        centre_distance_m=np.hypot(trace["X_m"], trace["Y_m"] - radius_m),
-    )
+    return dict(speed_mps=U, side_slip_rad=np.arctan2(v, u), path_radius_m=path)
 
 
 MODEL = "limits/four_ds_circle.toml"  # under models/: the vehicle made for the closed form (neutral steer, voltage-driven)
@@ -91,7 +86,7 @@ def threshold_figure(models: Path, path: Path) -> Path:
     lines += [(f, "mujoco", "MuJoCo", c, dashed) for f, c in ((0.98, "tab:blue"), (1.02, "tab:red"))]
     for fraction, engine, shown, colour, style in lines:
         tr = run(spec, fraction, engine)
-        s = circle_state(tr, RADIUS_M)
+        s = circle_state(tr)
         t, style, label = tr["time_s"], dict(style, color=colour), f"{fraction:g} sqrt(mu g R), {shown}"
         axes[0].plot(t, s["side_slip_rad"], label=label, **style)
         axes[1].plot(t, s["speed_mps"] / v_c, label=label, **style)
@@ -99,7 +94,7 @@ def threshold_figure(models: Path, path: Path) -> Path:
         axes[2].plot(t, acc / (mu * GRAVITY_MPS2), label=label, **style)
         axes[3].plot(tr["X_m"], tr["Y_m"], label=label, **style)
     lin = run(linear, 1.1)
-    s = circle_state(lin, RADIUS_M)
+    s = circle_state(lin)
     dotted = dict(color="k", lw=1.2, ls=":", label="1.1 sqrt(mu g R), linear tyre (thesis)")
     axes[0].plot(lin["time_s"], s["side_slip_rad"], **dotted)
     axes[1].plot(lin["time_s"], s["speed_mps"] / v_c, **dotted)

@@ -59,6 +59,10 @@ class OutputError(SpecError):
     """An output that cannot be written (a full disk, a file system that takes no new files): one line, like bad input."""
 
 
+# The signals the CLI turns into an interrupt (agv_mj/cli/__init__.py) and that deferred_interrupts holds.
+INTERRUPT_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)
+
+
 @contextmanager
 def deferred_interrupts():
     """Hold SIGINT and SIGTERM over a few system calls that must run together (make a temporary file and take it over): one
@@ -68,8 +72,7 @@ def deferred_interrupts():
         yield
         return
     held: list[int] = []
-    signals = [s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None]
-    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum)) for s in signals}
+    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum)) for s in INTERRUPT_SIGNALS}
     try:
         yield
     finally:
@@ -154,9 +157,9 @@ def check_output(path: str | Path | None, *, flag: str, suffixes: Iterable[str] 
         return [Problem("command line", flag, file, "cannot be written (permission denied)")]
     try:  # the place must take a new file (the temporary one beside it): /proc, a read-only mount, a full inode table do not
         with deferred_interrupts():  # (an interrupt between making and removing the probe would leave it)
-            made: list[Path] = []
-            _new_temporary(parent / p.name, ".probe", made)
-            os.unlink(made[0])
+            fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+            os.close(fd)
+            os.unlink(probe)
     except OSError as e:
         return [Problem("command line", flag, file, f"cannot be written there: {e.strerror or e}")]
     for inp in inputs:

@@ -348,7 +348,7 @@ static int accelerations(const agv_model* m, const Geometry* g, const double* q,
     if (sc >= 0) {  // a slipping wheel: the tyre's force on the vehicle, the motor and brake on the spin (vehicle/wheel_law.py)
       double Fx, Fy;
       const double kappa = agv_slip_ratio(omega, v_long, m->R[i], eps, law);
-      agv_slip_force(kappa, alpha, m->C_kappa[i], m->C_alpha[i], Fz[i], mu, m->mf_C[i], m->mf_E[i], m->F_static[i], m->mf_x + 10 * i, &Fx, &Fy);
+      agv_slip_force(kappa, alpha, m->C_kappa[i], m->C_alpha[i], Fz[i], mu, m->mf_C[i], m->mf_E[i], m->F_static[i], m->mf_x + AGV_MF_X * i, &Fx, &Fy);
       double torque = F_drive * m->R[i] - m->R[i] * Fx + m->R[i] * F_roll;  // the rolling couple acts on the wheel (as MuJoCo's)
       if (brake) torque = torque + agv_brake_torque(brake[i] * agv_abs_release(kappa, v_long, m->abs_slip[i], eps, law), omega, m->omega_eps, law);
       if (spin_dot) spin_dot[sc - AGV_NBODY - 2 * m->nsw] = torque / m->J_spin[i];

@@ -50,7 +50,7 @@ typedef struct {
   const double* abs_slip;                // anti-lock brakes: the slip they hold (0: none)
   int npatch;                            // the floor's patches: npatch rows [X_min, X_max, Y_min, Y_max, mu] (world frame)
   const double* patch;
-  const double* mf_x;                    // n x 10: a Magic Formula tyre's longitudinal and combined-slip coefficients (vehicle/arrays.py)
+  const double* mf_x;                    // n x AGV_MF_X (wheel_law.h): a Magic Formula tyre's longitudinal and combined-slip coefficients (vehicle/arrays.py)
 } agv_model;
 
 // An input signal (agv_mj/formats/signals.py): p holds the shape's numbers.

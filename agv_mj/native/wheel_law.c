@@ -54,7 +54,6 @@ static const char kMfE[] = "mf_e";
 static const char kCkappa[] = "c_kappa";
 static const char kAbsSlip[] = "abs_slip";
 static const char kMfX[] = "mf_x";
-#define MF_X 10  // a Magic Formula tyre's longitudinal and combined-slip coefficients per wheel (vehicle/arrays.py mf_x)
 static const char kOmegaEps[] = "omega_eps";
 static const char kPatches[] = "patches";
 #define MAX_PATCHES 64
@@ -79,7 +78,7 @@ typedef struct {
   mjtNum mu, mf_C, mf_E;               // the friction-limited tyre (optional attributes): mu 0 linear, mf_c 0 brush
   mjtNum c_kappa;                      // longitudinal slip stiffness (optional): 0, the tie
   mjtNum abs_slip;                     // anti-lock brake (optional): the slip it holds, 0 none
-  mjtNum mf_x[MF_X];                   // Magic Formula with slip (optional): C_x, E_x, r_Bx1 ... r_Ey1
+  mjtNum mf_x[AGV_MF_X];                   // Magic Formula with slip (optional): C_x, E_x, r_Bx1 ... r_Ey1
   int brake;                           // the wheel's brake actuator, -1: none
 } Wheel;
 
@@ -181,7 +180,7 @@ static int read_wheel_numbers(const mjModel* m, int instance, const char* key, m
   return 1;
 }
 
-// A Magic Formula tyre's coefficients (optional; absent or empty: none): MF_X finite numbers per wheel body.
+// A Magic Formula tyre's coefficients (optional; absent or empty: none): AGV_MF_X finite numbers per wheel body.
 static int read_mf_x(const mjModel* m, int instance, Config* c, Message* msg) {
   const char* v = mj_getPluginConfig(m, instance, kMfX);
   if (!v || !v[0]) return 1;
@@ -193,12 +192,12 @@ static int read_mf_x(const mjModel* m, int instance, Config* c, Message* msg) {
       snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s': value %d is not a finite number", PLUGIN_NAME, kMfX, n + 1);
       return 0;
     }
-    if (n < MF_X * c->nwheel) c->wheel[n / MF_X].mf_x[n % MF_X] = x;  // never past the wheels
+    if (n < AGV_MF_X * c->nwheel) c->wheel[n / AGV_MF_X].mf_x[n % AGV_MF_X] = x;  // never past the wheels
     n++;
   }
-  if (n != MF_X * c->nwheel) {
+  if (n != AGV_MF_X * c->nwheel) {
     snprintf(msg->text, sizeof(msg->text), "%s: attribute '%s' has %d numbers; give %d per wheel body (%d bodies): C_x E_x r_Bx1 r_Bx2 r_Cx1 r_Ex1 r_By1 r_By2 r_Cy1 r_Ey1",
-             PLUGIN_NAME, kMfX, n, MF_X, c->nwheel);
+             PLUGIN_NAME, kMfX, n, AGV_MF_X, c->nwheel);
     return 0;
   }
   return 1;

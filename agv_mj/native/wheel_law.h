@@ -63,6 +63,10 @@ static inline void agv_combined_brush(double kappa, double alpha, double C_kappa
   *Fy = -G * sy;
 }
 
+// A Magic Formula tyre's longitudinal and combined-slip coefficients per wheel (vehicle/arrays.py mf_x): C_x, E_x, r_Bx1, r_Bx2,
+// r_Cx1, r_Ex1, r_By1, r_By2, r_Cy1, r_Ey1.
+#define AGV_MF_X 10
+
 // A Magic Formula combined-slip weighting (vehicle/wheel_law.py _weight): cos(C atan(B s - E (B s - atan(B s)))), at least 0.
 static inline double agv_mf_weight(double s, double B, double C, double E) {
   const double Bs = B * s;
