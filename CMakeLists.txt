@@ -38,10 +38,11 @@ add_library(agv_mj_analytic SHARED agv_mj/native/analytic.c agv_mj/native/contro
 target_link_libraries(agv_mj_analytic PRIVATE m)
 target_compile_options(agv_mj_analytic PRIVATE -O2 -Wall -Wextra -ffp-contract=off)
 
-# The closed loop on MuJoCo (agv_mj/native/track_mujoco.c): the same model and
-# controller sources, stepping MuJoCo's data in C; loaded with ctypes by
-# agv_mj/control/native.py. Only agv_track_mujoco is exported.
-add_library(agv_mj_track SHARED agv_mj/native/analytic.c agv_mj/native/control.c agv_mj/native/track_mujoco.c)
+# The loops on MuJoCo's data in C: the closed loop (agv_mj/native/track_mujoco.c,
+# the same model and controller sources; loaded with ctypes by
+# agv_mj/control/native.py) and the open loop (agv_mj/native/run_mujoco.c,
+# agv_mj/mujoco/native_run.py). Only agv_track_mujoco and agv_run_mujoco are exported.
+add_library(agv_mj_track SHARED agv_mj/native/analytic.c agv_mj/native/control.c agv_mj/native/track_mujoco.c agv_mj/native/run_mujoco.c)
 target_include_directories(agv_mj_track PRIVATE "${MUJOCO_DIR}/include")
 target_link_libraries(agv_mj_track PRIVATE "${MUJOCO_LIB}" m)
 target_compile_options(agv_mj_track PRIVATE -O2 -Wall -Wextra -ffp-contract=off)

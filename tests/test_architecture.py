@@ -11,6 +11,7 @@ PKG = Path(__file__).parent.parent / "agv_mj"
 LAYERS = {
     "agv_mj.errors": 0,
     "agv_mj.version": 0,
+    "agv_mj.libraries": 0,
     "agv_mj.formats": 1,
     "agv_mj.vehicle": 2,
     "agv_mj.analytic": 3,

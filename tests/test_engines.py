@@ -137,7 +137,7 @@ def test_inputs_for_units_that_cannot_take_them_are_refused(engine):
 def test_trace_force_columns_equal_the_python_law(base):
     """The trace's slip angle, lateral and longitudinal forces (from the sensors) against :class:`WheelLaw`'s own at the same states."""
     from agv_mj.mujoco.law import installed
-    from agv_mj.mujoco.runner import trace_from_sensors
+    from agv_mj.mujoco.readout import trace_from_sensors
     from agv_mj.mujoco.simulator import Simulator
 
     v = agv_mj.prepare("concic3")

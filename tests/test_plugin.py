@@ -13,12 +13,14 @@ from mujoco import rollout
 
 from agv_mj.analytic.run import simulate_batch as analytic_batch
 from agv_mj.compare.case import load_case
+from agv_mj.errors import EngineError
 from agv_mj.formats.forces import BrushTyre, MagicFormulaTyre
 from agv_mj.formats.options import ModelOptions, MujocoOptions
 from agv_mj.formats.signals import Signal
 from agv_mj.mujoco import plugin
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.mujoco.build import add_wheel_law_plugin, build_spec
+from agv_mj.mujoco.runner import Sampling, captured_warnings, run_compiled
 from agv_mj.mujoco.simulator import Simulator
 from agv_mj.studies import sweep as sweeps
 from agv_mj.vehicle.load import load_spec
@@ -111,9 +113,24 @@ def test_plugin_equals_python_reference_at_every_step(name, opts, model):
         assert abs(dp.plugin_state.sum() - spec.weight_N) < 0.05 * spec.weight_N
 
 
+def _rollout_run(sim, schedule, duration_s, output_dt_s=0.01):
+    """``sim.run`` in ``mujoco.rollout`` chunks (the C loop's twin)."""
+    dt = sim.model.opt.timestep
+    sampling = Sampling(dt=dt, n_out=int(round(duration_s / output_dt_s)), per_out=max(1, int(round(output_dt_s / dt))))
+    controls = sim.controls(schedule, np.arange(sampling.steps + 1) * dt)
+    with captured_warnings():
+        return run_compiled(sim.model, sim.initial_data(), controls, sampling, sim.readout, sim.forks, native=False)
+
+
+# The whole-run Python law beside them: the cases with contact loads (the trace's loads from its cache, not the plugin state);
+# every case's law is held to the plugin's at each step above.
+WHOLE_RUN_PYTHON_LAW = ("concic3", "four_ds_slip")
+
+
 @pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
 def test_compiled_run_equals_the_per_step_reference(name, opts, model):
-    """The whole run in mujoco.rollout chunks gives the trace of the per-step loop bit for bit, and so does the Python law."""
+    """The whole run in the C loop gives the trace of the per-step Python loop and of mujoco.rollout chunks bit for bit (and so does
+    the Python law)."""
     spec = _spec(name)
     sim = Simulator(prepare(spec, model), options=opts)
     # Past every case's steering steps (0.1, 0.5 and 1.0 s): chunks end there and every 2000 steps; the braked cases (brakes and
@@ -121,10 +138,33 @@ def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     duration = 0.5 if name in ("four_ds_slip", "four_ds_split_mu", "four_ds_abs") else 1.1
     fast = sim.run(spec.inputs, duration)
     ref = sim.run(spec.inputs, duration, reference=True)
-    py = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, duration)
+    chunks = _rollout_run(sim, spec.inputs, duration)
+    twins = [ref, chunks]
+    if name in WHOLE_RUN_PYTHON_LAW:
+        twins.append(Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, duration))
     for col in ref.names:
-        assert np.array_equal(fast[col], ref[col]), col
-        assert np.array_equal(py[col], ref[col]), col
+        for twin in twins:
+            assert np.array_equal(fast[col], twin[col]), col
+
+
+def test_the_c_loop_is_the_rollout_chunks_when_the_steering_moves_every_step():
+    """A steering ramp turns the forks at every step (a rollout chunk per step): the C loop's trace is the chunks' bit for bit; an
+    instability stops both with MuJoCo's warning, the C loop at the step it happened (not later than the chunk's end)."""
+    spec = load_spec(MODELS / "four_ds.toml")
+    ramp = Signal.ramp(0.3, start_s=0.05, end_s=0.25)
+    spec = replace(spec, inputs=replace(spec.inputs, steer_rad={"front_left": ramp, "front_right": ramp}))
+    sim = Simulator(prepare(spec), options=MujocoOptions())
+    fast, chunks = sim.run(spec.inputs, 0.3), _rollout_run(sim, spec.inputs, 0.3)
+    assert np.ptp(fast["front_left.steer_rad"]) > 0.29
+    for col in fast.names:
+        assert np.array_equal(fast[col], chunks[col]), col
+    unstable = Simulator(prepare(spec), options=MujocoOptions(tau_slip_s=1e-6, check_step=False))
+    times = []
+    for run in (lambda: unstable.run(spec.inputs, 0.3), lambda: _rollout_run(unstable, spec.inputs, 0.3)):
+        with pytest.raises(EngineError, match="MuJoCo stopped the run before t = ") as err:
+            run()
+        times.append(float(re.search(r"before t = ([0-9.e+-]+) s", str(err.value)).group(1)))
+    assert 0 < times[0] <= times[1]
 
 
 def _run(sim, spec, steps=1500):

@@ -221,10 +221,10 @@ def test_a_ramped_column_numpy_and_compiled_agree():
     from agv_mj.formats.signals import Schedule, Signal
 
     v = _vehicle_b(ModelOptions(type_b="exact"))
-    for steer in (Signal.ramp(0.5, start_s=0.1, end_s=0.25), Signal.sine(0.4, 2.0, start_s=0.1)):
+    for steer in (Signal.ramp(0.5, start_s=0.03, end_s=0.18), Signal.sine(0.4, 2.0, start_s=0.03)):
         sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": steer})
-        a = simulate(v, sched, duration_s=0.3, options=AnalyticOptions(engine="numpy"))
-        b = simulate(v, sched, duration_s=0.3)
+        a = simulate(v, sched, duration_s=0.22, options=AnalyticOptions(engine="numpy"))
+        b = simulate(v, sched, duration_s=0.22)
         for col in a.names:
             scale = max(float(np.max(np.abs(a[col]))), 1e-300)
             assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col

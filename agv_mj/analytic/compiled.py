@@ -11,13 +11,12 @@ One state at a time: :mod:`agv_mj.analytic.point`.
 from __future__ import annotations
 
 import ctypes as C
-import os
-import sys
 import threading
 from pathlib import Path
 
 import numpy as np
 
+from agv_mj import libraries
 from agv_mj.errors import EngineError
 from agv_mj.formats import signals as S
 from agv_mj.formats.options import AnalyticOptions
@@ -85,15 +84,8 @@ _lib = None
 
 
 def library_path(library: str = LIBRARY, env_var: str = ENV_VAR) -> Path | None:
-    """A built native library: ``$env_var``, else ``agv_mj/_native/`` in this package or on ``sys.path``."""
-    env = os.environ.get(env_var)
-    if env:
-        return Path(env)
-    for base in (Path(__file__).resolve().parent.parent, *(Path(p) / "agv_mj" for p in sys.path)):
-        p = base / "_native" / library
-        if p.exists():
-            return p
-    return None
+    """A built native library (the compiled analytic engine's by default): :func:`agv_mj.libraries.library_path`."""
+    return libraries.library_path(library, env_var)
 
 
 def available() -> bool:

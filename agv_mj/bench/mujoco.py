@@ -1,4 +1,4 @@
-"""Cost of the MuJoCo engine: bare step, Python law, native plugin; rollout threads; the comparer's MuJoCo half."""
+"""Cost of the MuJoCo engine: bare step, Python law, native plugin; a steered run's loops; rollout threads; the comparer's MuJoCo half."""
 
 from __future__ import annotations
 
@@ -228,3 +228,30 @@ def comparer() -> dict:
         f"{tot['plugin']:.2f} s ({tot['python'] / tot['plugin']:.1f}x)"
     )
     return tot
+
+
+def steered_loops(*, case: str = "limits_lane_change", rounds: int = 3) -> float:
+    """Wall of one steered run (its steering moves at every step) in the C loop and in ``mujoco.rollout`` chunks, same run."""
+    from agv_mj.compare.case import load_case
+    from agv_mj.mujoco.build import resolved
+    from agv_mj.mujoco.runner import Sampling, captured_warnings, run_compiled
+
+    c = load_case(CASES / f"{case}.toml")
+    vehicle = prepare(c.vehicle)
+    sim = Simulator(vehicle, options=resolved(vehicle, c.mujoco, c.schedule))
+    dt = sim.model.opt.timestep
+    sampling = Sampling(dt=dt, n_out=int(round(c.duration_s / 0.01)), per_out=max(1, int(round(0.01 / dt))))
+    controls = sim.controls(c.schedule, np.arange(sampling.steps + 1) * dt)
+    walls = {True: [], False: []}
+    with captured_warnings():
+        for _ in range(rounds):  # interleaved, best of
+            for native in (True, False):
+                t0 = time.perf_counter()
+                run_compiled(sim.model, sim.initial_data(), controls, sampling, sim.readout, sim.forks, native=native)
+                walls[native].append(time.perf_counter() - t0)
+    c_loop, chunks = min(walls[True]), min(walls[False])
+    print(
+        f"steered run ({case}, {sampling.steps} steps of {dt:g} s): C loop {c_loop:.2f} s "
+        f"({c_loop / sampling.steps * 1e6:.1f} us per step), rollout chunks {chunks:.2f} s: {chunks / c_loop:.1f}x"
+    )
+    return chunks / c_loop

@@ -60,6 +60,7 @@ def _mujoco(args) -> None:
 
     bm.mujoco_models(steps=args.steps * 50)
     bm.runner_costs()
+    bm.steered_loops()
     bm.rollout_threads()
     if args.comparer:
         bm.comparer()

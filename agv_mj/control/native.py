@@ -23,6 +23,7 @@ import ctypes as C
 import mujoco
 import numpy as np
 
+from agv_mj import libraries
 from agv_mj.analytic import compiled
 from agv_mj.analytic.compiled import _D, _I, _d, _ptr
 from agv_mj.control.inverse import RCOND
@@ -30,9 +31,8 @@ from agv_mj.control.tracker import HOLD_MPS, Tracker
 from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.engines.mujoco import MujocoPlant
 from agv_mj.errors import EngineError
+from agv_mj.mujoco.native_run import ENV_VAR, TRACK_LIBRARY
 
-TRACK_LIBRARY = "libagv_mj_track.so"
-ENV_VAR = "AGV_MJ_TRACK"
 RCOND_RIGID = 1e-6  # Tracker.rigid_part's pinv
 WARNING = 11  # AGV_TRACK_WARNING (control.h): MuJoCo raised one of the warnings that stop a run
 _IK = {"none": 0, "fixed": 1, "heading": 2, "offset": 3}
@@ -224,7 +224,7 @@ def track_library():
     """``libagv_mj_track.so``, loaded once, or None where it is not built (the Python loop runs)."""
     global _track_lib
     if _track_lib is None:
-        path = compiled.library_path(TRACK_LIBRARY, ENV_VAR)
+        path = libraries.library_path(TRACK_LIBRARY, ENV_VAR)
         if path is None or not path.exists():
             return None
         L = C.PyDLL(str(path))  # the GIL held: MuJoCo calls Python's warning handler

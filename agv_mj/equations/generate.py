@@ -39,6 +39,15 @@ class _Printer(NumPyPrinter):
     def _print_Float(self, expr):
         return repr(float(expr))
 
+    def _print_Piecewise(self, expr):
+        """Nested ``numpy.where`` (the first true condition's piece, as ``numpy.select``, at a fraction of its cost per call)."""
+        if expr.args[-1].cond != True:  # noqa: E712 (sympy's true)
+            return super()._print_Piecewise(expr)
+        code = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            code = f"numpy.where({self._print(c)}, {self._print(e)}, {code})"
+        return code
+
 
 def _code(expr, pr: _Printer) -> str:
     return pr.doprint(expand_regularised(sp.sympify(expr)))
@@ -131,7 +140,7 @@ class GeneratedModel:
         """``(a, F_z)``: generalised accelerations ``(batch, k)`` and the normal loads used."""
         q, steer, current, volt = self._batch(q, steer, current, voltage)
         Fz = np.broadcast_to(self.F_static, (q.shape[0], self.n))
-        # numpy.select evaluates every branch: the one not taken may divide by zero (|v| at rest); it is not used.
+        # numpy.where evaluates every branch: the one not taken may divide by zero (|v| at rest); it is not used.
         with np.errstate(divide="ignore", invalid="ignore"):
             a = self._solve(*self._evaluate(q, steer, current, volt, Fz, self.params))
             if self.d.load_law:

@@ -1,8 +1,8 @@
 """Batches of variants in MuJoCo: one model per variant, each run compiled, on several threads.
 
 The native wheel law is per model, so each variant compiles its own model and
-runs in ``mujoco.rollout`` chunks (:func:`agv_mj.mujoco.runner.run_compiled`),
-which release the GIL: ``threads`` variants step at once. Each variant's
+runs compiled (:func:`agv_mj.mujoco.runner.run_compiled`: a C loop, or
+``mujoco.rollout`` chunks), which release the GIL: ``threads`` variants step at once. Each variant's
 trace is bit for bit its single run.
 """
 

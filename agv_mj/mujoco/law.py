@@ -261,6 +261,7 @@ class WheelLaw:
         self.unit_of_geom = {int(g): i for i, g in enumerate(self.geom)}
         self.chains = [dof_chain(model, int(b)) for b in self.wheel_body]
         self.spin_damping = np.array([model.dof_damping[ch[0]] for ch in self.chains])
+        self.spin_first = np.array([ch[0] for ch in self.chains])  # each chain's first dof: the wheel's spin
         self.C_alpha, self.k_cn, self.k1, self.k2 = c.C_alpha, c.k_cn, c.k1, c.k2
         self.tyre = (c.mu, c.mf_C, c.mf_E, c.F_static)
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
@@ -326,6 +327,12 @@ class WheelLaw:
         F = f["F_long"][:, None] * f["h"] + f["F_lat"][:, None] * f["n"]
         T = (f["F_roll"] * self.R / f["cg"])[:, None] * f["n"]  # the rolling couple about the ground's lateral axis: R F_roll on the axle
         tc = _cross(f["rP"], F) + T
+        # The brakes on the spins (a rolling wheel's reaches the ground through the tie), all wheels at once.
+        has_brake = self.brake_act >= 0
+        T_b = np.where(has_brake, d.ctrl[np.maximum(self.brake_act, 0)], 0.0) * wheel_law.abs_release(
+            f["kappa"], f["v_long"], self.constants.abs_slip, self.v_eps, self.law
+        )
+        brake = wheel_law.brake_torque(T_b, d.qvel[self.spin_first], self.constants.omega_eps, self.law)
         for i in range(self.n):
             ch = self.chains[i]
             cd = d.cdof[ch]
@@ -334,12 +341,8 @@ class WheelLaw:
             )
             if not self.slipping[i]:  # the spin joint's damping moved from the wheel's spin to the rolling spin v_long / R
                 d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
-            if self.brake_act[i] >= 0:  # the brake on the spin (a rolling wheel's reaches the ground through the tie)
-                w = d.qvel[ch[0]]
-                T_b = d.ctrl[self.brake_act[i]] * float(
-                    wheel_law.abs_release(f["kappa"][i], f["v_long"][i], self.constants.abs_slip[i], self.v_eps, self.law)
-                )
-                d.qfrc_passive[ch[0]] += float(wheel_law.brake_torque(T_b, w, self.constants.omega_eps, self.law))
+            if has_brake[i]:
+                d.qfrc_passive[ch[0]] += brake[i]
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""

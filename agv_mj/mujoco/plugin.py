@@ -11,12 +11,11 @@ compiling a one-body model that uses it) before loading anything.
 
 from __future__ import annotations
 
-import os
-import sys
 from pathlib import Path
 
 import mujoco
 
+from agv_mj import libraries
 from agv_mj.errors import EngineError
 
 PLUGIN_NAME = "agv_mj.wheel_law"
@@ -28,17 +27,7 @@ _loaded: Path | None = None
 
 def library_path() -> Path | None:
     """The built library: ``$AGV_MJ_PLUGIN``, else ``agv_mj/_native/`` in this package or on ``sys.path``."""
-    env = os.environ.get(ENV_VAR)
-    if env:
-        return Path(env)
-    here = Path(__file__).resolve().parent.parent / "_native" / LIBRARY
-    if here.exists():
-        return here
-    for entry in sys.path:
-        p = Path(entry) / "agv_mj" / "_native" / LIBRARY
-        if p.exists():
-            return p
-    return None
+    return libraries.library_path(LIBRARY, ENV_VAR)
 
 
 def registered() -> bool:

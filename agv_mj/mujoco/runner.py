@@ -7,13 +7,15 @@ for bit (a test holds them to it):
 
 * :func:`run_compiled` (the native plugin): every control of the run is one
   array computed before it starts (the signals are evaluated on arrays of
-  times), and ``mujoco.rollout`` steps through it in chunks, each one from a
-  change of an ideal steering angle (which turns a fork in the model) to the
-  next; the warm start carries over between chunks;
+  times); a C loop (:mod:`agv_mj.mujoco.native_run`) steps through it, turning
+  the ideally steered forks in the model between steps. Its twin, where the
+  library is not built: ``mujoco.rollout`` in chunks, each one from a change of
+  an ideal steering angle (which turns a fork in the model) to the next, the
+  warm start carried over between chunks;
 * :func:`run_reference` (any law; the Python law needs it): ``mj_step`` from
   Python, one step at a time.
 
-After each chunk MuJoCo's warnings are read: an instability or a bad value
+After each step (C) or chunk (rollout) MuJoCo's warnings are read: an instability or a bad value
 stops the run with an error that names the time and the quantity.
 """
 
@@ -28,8 +30,9 @@ from mujoco import rollout
 
 from agv_mj.errors import EngineError
 from agv_mj.formats.trace import Trace
-from agv_mj.mujoco.law import LawConstants, WheelLaw, installed
-from agv_mj.vehicle import wheel_law
+from agv_mj.mujoco import native_run
+from agv_mj.mujoco.law import WheelLaw, installed
+from agv_mj.mujoco.readout import Readout, trace_from_sensors
 
 # MuJoCo's warnings that make a run meaningless, and what to do about each.
 WARNINGS = {
@@ -83,43 +86,6 @@ class Sampling:
         return np.arange(self.n_out + 1) * self.per_out * self.dt
 
 
-@dataclass(frozen=True, kw_only=True)
-class Readout:
-    """What the trace of a compiled model is made of: sensor columns, the law's constants, where the loads are, how currents follow from
-    controls.
-    """
-
-    names: tuple
-    sensor_columns: dict  # sensor name -> slice of sensordata
-    constants: LawConstants
-    plugin_state: np.ndarray | None  # the loads' places in plugin_state (native law), else None
-    plugin_offset: int  # where plugin_state starts in a full physics state vector
-    drive_column: np.ndarray  # (n,) each unit's drive actuator, -1 for none
-    voltage_driven: np.ndarray  # (n,) bool: the control is a voltage
-    back_emf: np.ndarray  # (n,) k_e N of the voltage-driven units [V s/rad]
-    resistance: np.ndarray  # (n,) R_a of the voltage-driven units [ohm]
-    meta: dict
-
-    def currents(self, ctrl: np.ndarray, spin: np.ndarray) -> np.ndarray:
-        """Motor currents ``(k, n)`` from controls ``(k, nu)`` and wheel spins ``(k, n)`` (voltage drive: ``(V - k_e N omega) / R_a``)."""
-        cur = np.zeros(spin.shape)
-        for i, a in enumerate(self.drive_column):
-            if a >= 0:
-                c = ctrl[:, a]
-                if self.voltage_driven[i]:
-                    c = (c - self.back_emf[i] * spin[:, i]) / self.resistance[i]
-                cur[:, i] = c
-        return cur
-
-    def loads(self, d: mujoco.MjData, law: WheelLaw | None) -> np.ndarray:
-        """The normal loads [N] the law uses at data ``d``: the Python law's cache, else the plugin's state."""
-        return law.F_z.copy() if law is not None else d.plugin_state[self.plugin_state].copy()
-
-    def state_loads(self, state: np.ndarray) -> np.ndarray:
-        """The cached normal loads (the plugin's state) inside full physics state vectors."""
-        return state[..., self.plugin_offset + self.plugin_state]
-
-
 def check_joint_ranges(m: mujoco.MjModel, qpos: np.ndarray, t: np.ndarray, tol_rad: float = 0.02) -> None:
     """Refuse a run in which a limited joint (a servo-steered unit's column) went beyond its range by more than ``tol_rad``."""
     for j in range(m.njnt):
@@ -145,86 +111,6 @@ def check_warnings(d: mujoco.MjData, t: float) -> None:
             raise EngineError(
                 f"MuJoCo stopped the run before t = {t:.4g} s: {what} (warning {w.name}, {info.number} times, index {info.lastinfo}); {fix}"
             )
-
-
-def _unwrapped(a: np.ndarray) -> np.ndarray:
-    return np.unwrap(a, axis=0)
-
-
-def trace_from_sensors(
-    readout: Readout, sens: np.ndarray, ctrl: np.ndarray, F_z: np.ndarray, t: np.ndarray, states: dict | None = None
-) -> Trace:
-    """The trace from the sensor rows ``sens`` (``(k, nsensordata)``), controls ``(k, nu)`` and loads ``(k, n)`` at the output times ``t``.
-
-    The force columns are the law's (:mod:`agv_mj.vehicle.wheel_law`) at the
-    sensed wheel velocities and the given loads: ``tests/test_mujoco.py``
-    holds them to the Python law's forces at the same states.
-    """
-    col = readout.sensor_columns
-    g = lambda name: sens[:, col[name]]  # noqa: E731
-    pos, quat, lin, ang = g("origin_pos"), g("chassis_quat"), g("origin_velocity"), g("origin_rate")
-    w, x, y, z = quat.T
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    p = np.zeros(len(t))
-    if "roll_angle" in col:
-        roll = roll + g("roll_angle")[:, 0]
-        p = g("roll_rate")[:, 0]
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    body = {
-        "X_m": pos[:, 0],
-        "Y_m": pos[:, 1],
-        "yaw_rad": yaw,
-        "roll_rad": roll,
-        "u_mps": cy * lin[:, 0] + sy * lin[:, 1],
-        "v_mps": -sy * lin[:, 0] + cy * lin[:, 1],
-        "p_radps": p,
-        "r_radps": ang[:, 2],
-    }
-    names = list(readout.names)
-    axis = np.stack([g(f"{u}_axis") for u in names], axis=1)  # (k, n, 3)
-    vB = np.stack([g(f"{u}_linvel") for u in names], axis=1)
-    om = np.stack([g(f"{u}_angvel") for u in names], axis=1)
-    spin = np.stack([g(f"{u}_spin")[:, 0] for u in names], axis=1)
-    hn = np.hypot(axis[..., 0], axis[..., 1])
-    hx, hy = axis[..., 1] / hn, -axis[..., 0] / hn
-    c = readout.constants
-    R = c.R
-    # Contact point (the law's): the rim's lowest point, B + (R a_z n, -R cos(gamma)); the fork's point there
-    # moves with the wheel's rotation less its spin, the wheel's material point with all of it.
-    az = axis[..., 2]
-    offx, offy, offz = R * az * -hy, R * az * hx, -R * np.sqrt(1 - az * az)
-    wf = om - spin[..., None] * axis
-    vPx, vPy = vB[..., 0] + (wf[..., 1] * offz - wf[..., 2] * offy), vB[..., 1] + (wf[..., 2] * offx - wf[..., 0] * offz)
-    vCx, vCy = vB[..., 0] + (om[..., 1] * offz - om[..., 2] * offy), vB[..., 1] + (om[..., 2] * offx - om[..., 0] * offz)
-    v_long, v_lat = hx * vPx + hy * vPy, -hy * vPx + hx * vPy
-    law, eps = c.law, c.v_eps
-    alpha = wheel_law.slip_angle(v_long, v_lat, eps, law)
-    mu = c.mu
-    if len(c.patches):  # the floor's friction at the contact points (the wheel centres' positions plus the law's offset)
-        pos = np.stack([g(f"{u}_pos") for u in names], axis=1)
-        mu = wheel_law.floor_mu(pos[..., 0] + offx, pos[..., 1] + offy, c.mu, c.patches)
-    F_lat = wheel_law.lateral_force(alpha, c.C_alpha, F_z, mu, c.mf_C, c.mf_E, c.F_static) + wheel_law.coulomb_side_force(
-        v_lat, F_z, c.k_cn, eps, law
-    )
-    heading = np.arctan2(hy, hx) - yaw[:, None]
-    v_slip = hx * vCx + hy * vCy
-    F_long = -c.c_slip * v_slip
-    if np.any(c.C_kappa > 0):  # a slipping wheel's force is its tyre's (the law's)
-        kappa = wheel_law.contact_slip_ratio(v_slip, v_long, eps, law)
-        Fx, Fy = wheel_law.slipping_forces(kappa, v_lat, alpha, c.slip_tyre, F_z, mu, c.k_cn, eps, law)
-        F_long, F_lat = np.where(c.C_kappa > 0, Fx, F_long), np.where(c.C_kappa > 0, Fy, F_lat)
-    per = {
-        "slip_rad": alpha,
-        "F_lat_N": F_lat,
-        "F_long_N": F_long,
-        "F_z_N": F_z,
-        "omega_radps": spin,
-        "steer_rad": _unwrapped(np.arctan2(np.sin(heading), np.cos(heading))),
-        "current_A": readout.currents(ctrl, spin),
-    }
-    body["yaw_rad"] = _unwrapped(body["yaw_rad"])
-    return Trace.from_arrays(t, body, per, names, "mujoco", readout.meta, states)
 
 
 MAX_CHUNK_STEPS = 2000  # one rollout call's rows of state and sensors: a buffer reused for every chunk
@@ -260,26 +146,61 @@ def _chunks(controls: Controls, K: int) -> list[tuple[int, int]]:
 
 
 def run_compiled(
-    m: mujoco.MjModel, d: mujoco.MjData, controls: Controls, sampling: Sampling, readout: Readout, forks, *, progress=None
+    m: mujoco.MjModel,
+    d: mujoco.MjData,
+    controls: Controls,
+    sampling: Sampling,
+    readout: Readout,
+    forks,
+    *,
+    progress=None,
+    native: bool = True,
 ) -> Trace:
-    """The run in ``mujoco.rollout`` chunks over precomputed controls (the plugin law; see module docstring).
+    """The run over precomputed controls (the plugin law; see module docstring): stepped in C (:mod:`agv_mj.mujoco.native_run`),
+    else (or ``native=False``) in ``mujoco.rollout`` chunks, the same trace bit for bit.
 
-    ``d`` is the initial data. A chunk runs from one change of an ideal
-    steering angle (``forks.set`` turns a fork in the model) to the next, at
-    most :data:`MAX_CHUNK_STEPS` steps; the rollout's sensor rows at the
-    output steps are the trace's samples (the sensors of step ``k`` are those
-    of the state at ``t_k`` under its controls), the loads the plugin state
-    before those steps.
+    ``d`` is the initial data. The sensor rows of the output steps are the
+    trace's samples (the sensors of step ``k`` are those of the state at
+    ``t_k`` under its controls), the loads the plugin state before those steps.
     """
     if readout.plugin_state is None:
         raise EngineError("the compiled runner needs the native plugin law; the Python law runs in run_reference")
+    dt, per_out, K = sampling.dt, sampling.per_out, sampling.steps
+    ideal = controls.ideal
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros(mujoco.mj_stateSize(m, full))
+    out = _Samples(m, sampling, len(readout.names))
+    L = native_run.library() if native else None
+    if L is not None:  # stepped in C (native_run.py), the GIL released
+        rows, sens, done = native_run.step_run(L, m, d, controls.ctrl, ideal, forks, per_out, sampling.n_out, WARNINGS, progress)
+        if done < K:
+            check_warnings(d, done * dt)
+            raise EngineError(f"internal: the run stopped at step {done} of {K} without a warning of MuJoCo's that stops a run")
+        out.sens[:-1], out.F_z[:-1], out.qpos[:-1] = sens, readout.state_loads(rows), rows[:, 1 : 1 + m.nq]
+        mujoco.mj_getState(m, d, state, full)
+    else:
+        state = _rollout_chunks(m, d, controls, sampling, readout, forks, out, progress)
+    # The last sample: the final state with the controls of that time.
+    n_out = sampling.n_out
+    out.F_z[n_out] = readout.state_loads(state)
+    out.qpos[n_out] = state[1 : 1 + m.nq]
+    d.ctrl[:] = controls.ctrl[K]
+    forks.set(m, ideal[K])
+    mujoco.mj_forward(m, d)
+    out.sens[n_out] = d.sensordata
+    if progress is not None:
+        progress(1.0)
+    return out.finish(m, controls, sampling, readout)
+
+
+def _rollout_chunks(m, d, controls: Controls, sampling: Sampling, readout: Readout, forks, out: _Samples, progress) -> np.ndarray:
+    """The run's steps in ``mujoco.rollout`` chunks (the twin of the C loop): ``out``'s samples but the last; returns the final state."""
     dt, per_out, K = sampling.dt, sampling.per_out, sampling.steps
     bounds = _chunks(controls, K)
     ideal = controls.ideal
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.zeros(mujoco.mj_stateSize(m, full))
     mujoco.mj_getState(m, d, state, full)
-    out = _Samples(m, sampling, len(readout.names))
     done = 0
     ctrl = np.ascontiguousarray(controls.ctrl)
     spec_ctrl = int(mujoco.mjtState.mjSTATE_CTRL)
@@ -308,17 +229,7 @@ def run_compiled(
             if progress is not None and k1 // (50 * per_out) > done:
                 done = k1 // (50 * per_out)
                 progress(k1 / K)
-    # The last sample: the final state with the controls of that time.
-    n_out = sampling.n_out
-    out.F_z[n_out] = readout.state_loads(state)
-    out.qpos[n_out] = state[1 : 1 + m.nq]
-    d.ctrl[:] = ctrl[K]
-    forks.set(m, ideal[K])
-    mujoco.mj_forward(m, d)
-    out.sens[n_out] = d.sensordata
-    if progress is not None:
-        progress(1.0)
-    return out.finish(m, controls, sampling, readout)
+    return state
 
 
 def _keep_chunk(

@@ -22,7 +22,8 @@ from agv_mj.formats.trace import Trace
 from agv_mj.formats.validate import revalidate
 from agv_mj.mujoco.build import LAW_INSTANCE, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
 from agv_mj.mujoco.law import LawConstants, WheelIds, WheelLaw, installed
-from agv_mj.mujoco.runner import Controls, Readout, Sampling, captured_warnings, check_warnings, run_compiled, run_reference
+from agv_mj.mujoco.readout import Readout
+from agv_mj.mujoco.runner import Controls, Sampling, captured_warnings, check_warnings, run_compiled, run_reference
 from agv_mj.mujoco.sensors import HOME
 from agv_mj.vehicle import stability
 from agv_mj.vehicle.load import run_inputs
