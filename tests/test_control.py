@@ -294,3 +294,52 @@ def test_track_cli_json(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "closed-loop eigenvalues" in printed and "engines differ" in printed
     assert main(["track", "concic2", "straight", "--speed", "-1"]) == 2
+
+
+# ---------------------------------------------------------------- wheels that slip, a patched floor
+
+
+def _slipping(C_kappa):
+    """The limits cases' four_ds (brush tyres, mu 0.5) with the given slip stiffness (None: its wheels roll)."""
+    from dataclasses import replace
+
+    spec = load_spec(MODELS / "limits" / "four_ds_slip.toml")
+    return replace(spec, units=tuple(replace(u, tyre=replace(u.tyre, slip_stiffness_N=C_kappa)) for u in spec.units))
+
+
+def test_tracking_with_slipping_wheels_tends_to_the_rolling_run_and_the_engines_agree():
+    """The tracker runs on the plant's rolling twin; as the slip stiffness grows the slipping plant's tracked run tends to the rolling
+    vehicle's (pure rolling is the limit C_kappa -> infinity of the brush law: kappa = F_x / C_kappa), a decade of C_kappa a decade
+    of gap in the path, the currents and the spins; both engines run it alike."""
+    ref = reference_of(load_path(PATHS / "lane_change.toml"), 0.5)
+    rolling = track(_slipping(None), ref, "analytic")
+    gaps = []
+    for C_kappa in (5e3, 5e4):
+        r = track(_slipping(C_kappa), ref, "analytic")
+        assert len(r.time_s) == len(rolling.time_s) and r.states.shape[1] == rolling.states.shape[1] + 4  # the spins follow
+        gaps.append([np.max(np.abs(getattr(r, f) - getattr(rolling, f))) for f in ("cross_track_m", "current", "omega")])
+    assert all(g1 < g0 / 5 for g0, g1 in zip(*gaps)), gaps
+    assert gaps[0][0] < 1e-4  # 5000 N per unit slip: the path within 0.1 mm of the rolling vehicle's
+    runs = {"analytic": track(_slipping(5e3), ref, "analytic"), "mujoco": track(_slipping(5e3), ref, "mujoco")}
+    for e, r in runs.items():
+        assert r.time_s[-1] >= ref.duration_s and r.metrics()["cross_track_max_m"] < 2e-3, e
+    assert compare_runs(runs)["point_distance_max_m"] < 1e-3
+
+
+def test_friction_use_on_a_patched_floor_is_over_the_patchs_mu():
+    """A patch of mu 0.2 under the whole lane change (the tyres' own mu 0.5): the floor's mu under every wheel is the patch's, and
+    each wheel's friction use is its force over 0.2 F_z."""
+    from dataclasses import replace
+
+    from agv_mj.control.mission import mission_figures
+    from agv_mj.formats.forces import Floor, FloorPatch
+
+    spec = _slipping(5e3)
+    spec = replace(spec, floor=Floor(patches=(FloorPatch(x_m=(-2.0, 12.0), y_m=(-3.0, 3.0), mu=0.2),)))
+    r = track(spec, reference_of(load_path(PATHS / "lane_change.toml"), 0.5), "analytic")
+    assert np.all(r.floor_mu == 0.2)
+    use = mission_figures(r, spec)["friction_use"]
+    for i, u in enumerate(spec.units):
+        want = np.max(np.hypot(r.ground_forces[:, 0, i], r.ground_forces[:, 1, i]) / (0.2 * r.F_z[:, i]))
+        assert use[u.name]["max_friction_use"] == pytest.approx(want, rel=1e-12)
+        assert 0.0 < want < 1.0

@@ -13,6 +13,8 @@ inverse kinematics).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,6 +26,7 @@ from agv_mj.errors import EngineError
 from agv_mj.formats.shipped import resolve
 from agv_mj.vehicle.load import load_spec
 
+MODELS = Path(__file__).parent.parent / "models"
 FIELDS = ("states", "steer", "current", "omega", "F_z", "cross_track_m", "heading_err_rad", "point_xy", "ref_xy", "qpos")
 TOL = 1e-9
 
@@ -67,9 +70,10 @@ def assert_twins(a, b):
 
 
 @pytest.mark.parametrize("engine", ["analytic", "mujoco"])
-@pytest.mark.parametrize("name", ["concic2", "concic3", "four_ds", "six_wheel_agv", "pr2"])
+@pytest.mark.parametrize("name", ["concic2", "concic3", "four_ds", "six_wheel_agv", "pr2", "limits/four_ds_slip"])
 def test_compiled_loop_is_the_python_tracker(name, engine, short_ref):
-    spec = load_spec(resolve(name, "models"))
+    """(four_ds_slip: wheels that slip, the tracker on its rolling twin; the analytic plant's spins after the controller's state.)"""
+    spec = load_spec(resolve(name, "models") if "/" not in name else MODELS / f"{name}.toml")
     py = track(spec, short_ref, engine, loop="python")
     c = track(spec, short_ref, engine, loop="compiled")
     assert c.time_s[-1] >= short_ref.duration_s

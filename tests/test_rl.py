@@ -84,3 +84,22 @@ def test_vectorised_environments_step_together():
     assert rew.shape == (3,) and not term.any()
     assert obs[0, 5] == obs[2, 5] and abs(obs[1, 5]) > 1e-3  # the same inputs the same yaw rate; the other turns
     envs.close()
+
+
+def test_a_vehicle_whose_wheels_slip_runs_the_shipped_controller_as_track_does():
+    """Slipping wheels: the policy's tracker on the rolling twin reads the plant's state without its spins; the first second of the
+    environment's states is track's (its currents stay inside the action space there)."""
+    from pathlib import Path
+
+    spec = load_spec(Path(__file__).parent.parent / "models" / "limits" / "four_ds_slip.toml")
+    path = load_path(resolve("straight", "paths"))
+    env = PathTrackingEnv(spec, path, speed_mps=0.5)
+    policy = TrackerPolicy(env)
+    env.reset(seed=0)
+    states = [env.measurement.q.copy()]
+    for _ in range(100):
+        env.step(policy())
+        states.append(env.measurement.q.copy())
+    run = track(spec, reference_of(path, 0.5), "analytic", loop="python")
+    assert run.states.shape[1] == 12  # the controller's 8 and the four spins
+    np.testing.assert_array_equal(np.array(states), run.states[:101])

@@ -162,11 +162,6 @@ def test_refusals_are_one_line():
         engines.simulate(
             slipping(), Schedule(brake_Nm={"front_left": Signal.constant(500.0)}), engine="mujoco", mujoco=_mj(timestep_s=1e-3)
         )
-    from agv_mj.control.reference import load_path, reference_of
-    from agv_mj.control.run import track
-
-    with pytest.raises(EngineError, match="slip_stiffness_N out to track"):
-        track(slipping(), reference_of(load_path(MODELS.parent / "paths" / "circle_2m.toml"), 0.1), "analytic")
 
 
 # ------------------------------------------------------------------ floor patches
@@ -235,15 +230,6 @@ def test_floor_problems_are_one_line_each(tmp_path):
     bad.write_text(text + "\n[[floor.patches]]\nx_m = [0.0, 1.0]\ny_m = [0.0, 1.0]\nmu = 0.1\n")
     assert main(["simulate", str(bad), "-o", str(tmp_path / "r.csv")]) == 2
     assert not (tmp_path / "r.csv").exists()
-    from agv_mj.control.reference import load_path, reference_of
-    from agv_mj.control.run import track
-
-    with pytest.raises(EngineError, match="leave floor.patches out to track"):
-        track(
-            _on_floor(load_spec(MODELS / "concic3.toml"), ((0.0, 1.0), (0.0, 1.0), 0.1)),
-            reference_of(load_path(MODELS.parent / "paths" / "circle_2m.toml"), 0.1),
-            "analytic",
-        )
 
 
 def test_the_sweeps_stop_distance_is_the_travel_after_the_brakes():

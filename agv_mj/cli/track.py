@@ -40,14 +40,11 @@ def run(args) -> int:
     from agv_mj.control.linear import closed_loop_eigenvalues
     from agv_mj.control.mission import mission_figures
     from agv_mj.control.reference import load_path, reference_of
-    from agv_mj.control.run import check_length, compare_runs, track
+    from agv_mj.control.run import check_length, compare_runs, controller_vehicle, track
     from agv_mj.control.tracker import Gains
 
     vehicle = prepare(args.file)
     spec = vehicle.spec
-    from agv_mj.control.run import check_trackable
-
-    check_trackable(vehicle)  # before the eigenvalues, which need the tracker's model
     from agv_mj.formats.forces import tyre_note
 
     note = tyre_note(spec.units)
@@ -57,7 +54,7 @@ def run(args) -> int:
     ref = reference_of(path, args.speed)
     engines = NAMES if args.engine == "both" else (args.engine,)
     check_length(ref, 1.0 / Gains().rate_hz)  # an endless run is refused before the eigenvalues are computed
-    lam = closed_loop_eigenvalues(model_of(vehicle), ref.plan.cruise_mps)
+    lam = closed_loop_eigenvalues(model_of(controller_vehicle(vehicle)), ref.plan.cruise_mps)
     print(f"{spec.name} on {path.path.name} at {ref.plan.cruise_mps:g} m/s ({path.length_m:.3g} m, {ref.duration_s:.4g} s)")
     print(
         "closed-loop eigenvalues at cruise (analytic model, 1/s): " + ", ".join(_c(x) for x in lam[:6]) + (" ..." if len(lam) > 6 else "")

@@ -16,8 +16,8 @@ its start) and the vehicle's motor data. Per driven motor:
 
 Per steered unit the peak steering rate (the commanded angle's change per
 period) against the steering motor's no-load speed; per wheel the smallest and
-largest normal load; per wheel with a friction-limited tyre (``tyre.mu``) the
-largest friction use ``sqrt(F_lat^2 + F_long^2) / (mu F_z)`` of an analytic run
+largest normal load; per wheel with a friction-limited tyre (``tyre.mu``, or a
+floor patch's under it) the largest friction use ``sqrt(F_lat^2 + F_long^2) / (mu F_z)`` of an analytic run
 (``null`` without such a tyre, and on MuJoCo, whose closed loop does not record
 its law's forces). Every figure's name carries its unit.
 """
@@ -102,7 +102,8 @@ def _friction_use(run, spec) -> dict | None:
         if u.tyre is None or u.tyre.mu == 0:
             continue
         F = np.hypot(run.ground_forces[:, 0, i], run.ground_forces[:, 1, i])
-        cap = u.tyre.mu * run.F_z[:, i]
+        mu = u.tyre.mu if run.floor_mu is None else run.floor_mu[:, i]  # a patched floor's under the wheel
+        cap = mu * run.F_z[:, i]
         use = np.where(cap > 0, F / np.where(cap > 0, cap, 1.0), 0.0)
         out[u.name] = {"max_friction_use": float(np.max(use)) if len(use) else 0.0}
     return out

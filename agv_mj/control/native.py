@@ -191,6 +191,7 @@ def _analytic_lib():
     if not _analytic_bound:
         L.agv_track_analytic.argtypes = [
             C.POINTER(compiled._Model),
+            C.POINTER(compiled._Model),
             C.POINTER(_Tracker),
             C.POINTER(_Ref),
             C.POINTER(compiled._Options),
@@ -208,9 +209,12 @@ def run_analytic(plant, ctl: Tracker, reference, t: np.ndarray, *, window_m: flo
     tk, rf = tracker_struct(ctl, keep), reference_struct(reference, t, keep, window_m=window_m, diverged_m=diverged_m)
     o = plant.options
     opts = compiled._Options(method=0 if o.method == "rk4" else 1, dt=o.dt_s, rtol=o.rtol, atol=o.atol, output_dt=ctl.dt)
-    rec = Records(len(t), ctl.model.nstate, ctl.model.n, None)
+    rec = Records(len(t), plant.model.nstate, ctl.model.n, None)  # the plant's states (a slipping wheel's spin after the controller's)
     q0 = _d(plant.model.initial_state())
-    rc = _analytic_lib().agv_track_analytic(plant.cm.ref(), C.byref(tk), C.byref(rf), C.byref(opts), _ptr(q0), C.byref(rec.struct))
+    # The plant and the controller's model: one structure, or the plant's rolling twin's (control/run.py's controller_vehicle).
+    ctl_cm = plant.cm if ctl.model is plant.model else ctl.inv.cm
+    L = _analytic_lib()
+    rc = L.agv_track_analytic(plant.cm.ref(), ctl_cm.ref(), C.byref(tk), C.byref(rf), C.byref(opts), _ptr(q0), C.byref(rec.struct))
     _raise(rc, rec, ctl.dt)
     return rec
 

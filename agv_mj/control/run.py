@@ -7,7 +7,7 @@ the path's direction there. Metrics are over the whole run, rest included.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -20,6 +20,7 @@ from agv_mj.control.reference import Reference
 from agv_mj.control.tracker import Gains, Tracker, wrap
 from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.errors import EngineError
+from agv_mj.formats.forces import Brake, has_slip
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.vehicle.prepared import prepare
 
@@ -34,7 +35,7 @@ class TrackRun:
     engine: str
     time_s: np.ndarray
     point_xy: np.ndarray  # (k, 2) tracked point
-    states: np.ndarray  # (k, nstate)
+    states: np.ndarray  # (k, nstate) the plant's states (analytic: a slipping wheel's spin after the rest; MuJoCo: measured)
     steer: np.ndarray  # (k, n)
     current: np.ndarray  # (k, n)
     cross_track_m: np.ndarray
@@ -44,6 +45,7 @@ class TrackRun:
     qpos: np.ndarray | None = None  # (k, nq) MuJoCo's configuration (its runs only)
     F_z: np.ndarray | None = None  # (k, n) the normal loads the engine's law used
     ground_forces: np.ndarray | None = None  # (k, 2, n) the law's F_lat, F_long [N]: analytic runs with friction-limited tyres
+    floor_mu: np.ndarray | None = None  # (k, n) the friction coefficient under each wheel, with ground_forces
 
     def metrics(self) -> dict:
         e = self.cross_track_m
@@ -78,14 +80,21 @@ def check_length(reference: Reference, T: float) -> None:
         )
 
 
-def check_trackable(vehicle) -> None:
-    """What the tracker cannot follow yet, refused in one line: wheels that slip, a floor with friction patches."""
-    if vehicle.spec.floor.patches:
-        raise EngineError("tracking: the floor's friction patches are not in the tracker's figures yet; leave floor.patches out to track")
-    if vehicle.arrays.nspin:
-        raise EngineError(
-            "tracking: the tracker's inverse dynamics has wheels that roll without slip; leave tyre.slip_stiffness_N out to track"
-        )
+def controller_vehicle(vehicle):
+    """The vehicle the tracker's model is built on: ``vehicle`` itself, or where its wheels slip (or its floor has patches) its rolling
+    twin, the same vehicle with every wheel rolling (``tyre.slip_stiffness_N`` and the brakes' anti-lock taken out) on a uniform floor.
+
+    The tracker's inverse dynamics asks for accelerations of rolling wheels (a = a0 + B i); a slipping wheel's spin is the plant's
+    own state, which the wheel-speed loop regulates from the measured spins like an encoder. The controller does not know the
+    floor's patches: its side forces are the tyres' own mu's.
+    """
+    spec = vehicle.spec
+    if not vehicle.arrays.nspin and not spec.floor.patches:
+        return vehicle
+    units = tuple(
+        replace(u, tyre=replace(u.tyre, slip_stiffness_N=None) if has_slip(u.tyre) else u.tyre, brake=Brake()) for u in spec.units
+    )
+    return prepare(replace(spec, units=units, floor=replace(spec.floor, patches=())), vehicle.model)
 
 
 def track(
@@ -113,9 +122,8 @@ def track(
         raise EngineError(f"loop = {loop!r}: choose one of {', '.join(LOOPS)}")
     check_length(reference, 1.0 / gains.rate_hz)
     vehicle = prepare(vehicle, model)
-    check_trackable(vehicle)
     plant = engines.plant(vehicle, engine=engine, analytic=analytic, mujoco=mujoco)
-    ctl = Tracker(model_of(vehicle), reference, gains)
+    ctl = Tracker(model_of(controller_vehicle(vehicle)), reference, gains)
     T = ctl.dt
     k_end = int(round((reference.duration_s + SETTLE_S) / T))
     t = np.arange(k_end + 1) * T
@@ -139,28 +147,31 @@ def track(
             qpos=None if rec.QP is None else rec.QP[sl],
             F_z=rec.Z[sl],
         )
-    if isinstance(plant, AnalyticPlant) and np.any(ctl.model.arr.mu > 0):
-        out.ground_forces = ground_forces(ctl.model, out)
+    if isinstance(plant, AnalyticPlant) and np.any(plant.model.arr.mu > 0):
+        out.ground_forces, out.floor_mu = ground_forces(plant.model, out)
     return out
 
 
-def ground_forces(model, run: TrackRun) -> np.ndarray:
+def ground_forces(model, run: TrackRun) -> tuple[np.ndarray, np.ndarray]:
     """The law's side and longitudinal ground forces ``(k, 2, n)`` at each sample of an analytic run, under the inputs held into it
-    (sample k's are those commanded at k - 1; none at the start)."""
+    (sample k's are those commanded at k - 1; none at the start), and the floor's mu under each wheel ``(k, n)``."""
     out = np.zeros((len(run.time_s), 2, model.n))
     zero = np.zeros(model.n)
+    held = np.vstack([zero[None], run.steer[:-1]])
     for k, q in enumerate(run.states):
-        steer, current = (run.steer[k - 1], run.current[k - 1]) if k else (zero, zero)
-        _, o = point.outputs(model.compiled, q, steer, current)
+        _, o = point.outputs(model.compiled, q, held[k], run.current[k - 1] if k else zero)
         out[k] = o[1], o[2]
-    return out
+    mu = np.broadcast_to(model.arr.mu, (len(run.time_s), model.n))
+    if len(model.arr.patches):
+        mu = model.wheels(run.states, held)["mu"]
+    return out, np.array(mu)
 
 
 def _python_loop(plant, ctl: Tracker, reference: Reference, engine: str, t: np.ndarray, diverged_m: float) -> TrackRun:
     """The closed loop with the Python tracker at every tick."""
-    nstate, n, T = ctl.model.nstate, ctl.model.n, ctl.dt
+    ns, n, T = ctl.model.nstate, ctl.model.n, ctl.dt
     k_end = len(t) - 1
-    Q = np.zeros((k_end + 1, nstate))
+    Q = np.zeros((k_end + 1, len(plant.measure().q)))  # the plant's state: the controller's, then a slipping wheel's spin
     P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))
     S, I, W, Z = np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.full((k_end + 1, n), np.nan)
     E, H = np.zeros(k_end + 1), np.zeros(k_end + 1)
@@ -170,7 +181,7 @@ def _python_loop(plant, ctl: Tracker, reference: Reference, engine: str, t: np.n
     last = k_end
     for k in range(k_end + 1):
         meas = plant.measure()
-        steer, current = ctl(t[k], meas)
+        steer, current = ctl(t[k], replace(meas, q=meas.q[:ns]))
         Q[k], S[k], I[k], W[k] = meas.q, steer, current, meas.omega
         if meas.F_z is not None:
             Z[k] = meas.F_z

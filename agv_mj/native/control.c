@@ -256,9 +256,11 @@ static int all_finite(const double* q, int ns) {
   return 1;
 }
 
-int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_options* o, const double* q0, agv_track_out* out) {
-  const int n = m->n, ns = AGV_NBODY + 2 * m->nsw;
+int agv_track_analytic(const agv_model* pm, const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_options* o,
+                       const double* q0, agv_track_out* out) {
+  const int n = m->n, ns = AGV_NBODY + 2 * m->nsw, nsp = ns + pm->nspin;  // the plant's state: the controller's, then the spins
   if (n != c->n || n > AGV_MAX_UNITS || c->n_out > 4 || c->ndrv > n || m->nspin) return AGV_BAD_MODEL;  // the tracker: wheels that roll
+  if (pm->n != n || pm->nsw != m->nsw) return AGV_BAD_MODEL;
   // The held inputs: a constant signal per steered and per driven unit (engines/analytic.py's HeldSchedule).
   agv_signal sig_steer[AGV_MAX_UNITS], sig_current[AGV_MAX_UNITS], sig_none[AGV_MAX_UNITS];
   int use[AGV_MAX_UNITS] = {0};
@@ -272,22 +274,27 @@ int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track
   opt.output_dt = c->dt;
   agv_tracker_state st;
   memset(&st, 0, sizeof st);
-  double q[AGV_NBODY + 2 * AGV_MAX_UNITS], steer_h[AGV_MAX_UNITS] = {0}, current_h[AGV_MAX_UNITS] = {0}, zero[AGV_MAX_UNITS] = {0};
+  double q[AGV_MAX_STATE], steer_h[AGV_MAX_UNITS] = {0}, current_h[AGV_MAX_UNITS] = {0}, zero[AGV_MAX_UNITS] = {0};
   double steer[AGV_MAX_UNITS], current[AGV_MAX_UNITS], omega[AGV_MAX_UNITS], acc[AGV_MAX_K], outs[AGV_NOUT * AGV_MAX_UNITS];
-  memcpy(q, q0, sizeof(double) * ns);
+  memcpy(q, q0, sizeof(double) * nsp);
   double s_guess = 0.0;
   int rc;
   out->last = r->nk - 1;
   out->reason = AGV_TRACK_DONE;
   for (int k = 0; k < r->nk; k++) {
     // Measure: the spins and loads at the inputs held over the last period (the loads are the static ones unless they transfer).
-    if ((rc = agv_rolling_speeds(m, q, steer_h, omega))) return rc;
-    if (m->dynamic && (rc = agv_outputs(m, q, steer_h, current_h, zero, use, NULL, acc, outs))) return rc;
+    if (pm == m) {
+      if ((rc = agv_rolling_speeds(m, q, steer_h, omega))) return rc;
+      if (m->dynamic && (rc = agv_outputs(m, q, steer_h, current_h, zero, use, NULL, acc, outs))) return rc;
+    } else {  // a slipping wheel's spin is its state: the plant's outputs (engines/analytic.py's AnalyticPlant.measure)
+      if ((rc = agv_outputs(pm, q, steer_h, current_h, zero, use, NULL, acc, outs))) return rc;
+      for (int i = 0; i < n; i++) omega[i] = outs[4 * n + i];
+    }
     if ((rc = agv_track_tick(m, c, &st, r, k, q, steer, current))) return rc;
-    memcpy(out->Q + (size_t)k * ns, q, sizeof(double) * ns);
+    memcpy(out->Q + (size_t)k * nsp, q, sizeof(double) * nsp);
     for (int i = 0; i < n; i++) {
       out->S[(size_t)k * n + i] = steer[i], out->I[(size_t)k * n + i] = current[i];
-      out->W[(size_t)k * n + i] = omega[i], out->Z[(size_t)k * n + i] = m->dynamic ? outs[3 * n + i] : m->F_static[i];
+      out->W[(size_t)k * n + i] = omega[i], out->Z[(size_t)k * n + i] = m->dynamic || pm != m ? outs[3 * n + i] : m->F_static[i];
     }
     const double px = q[IX] + cos(q[ITH]) * c->x_P, py = q[IY] + sin(q[ITH]) * c->x_P;
     out->P[2 * k] = px, out->P[2 * k + 1] = py;
@@ -295,7 +302,7 @@ int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track
     double e, h;
     agv_track_nearest(r, px, py, &s_guess, &e, &h);
     out->E[k] = e, out->H[k] = wrap(q[ITH] - h);
-    if (fabs(e) > r->diverged_m || !all_finite(q, ns)) {
+    if (fabs(e) > r->diverged_m || !all_finite(q, nsp)) {
       out->last = k;
       out->reason = AGV_TRACK_DIVERGED;
       return AGV_OK;
@@ -303,13 +310,13 @@ int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track
     if (k + 1 == r->nk) break;
     int changed = 0;
     for (int i = 0; i < n; i++) changed |= steer[i] != steer_h[i];
-    if (changed && (rc = agv_steering_jump(m, q, steer_h, steer))) return rc;
+    if (changed && (rc = agv_steering_jump(pm, q, steer_h, steer))) return rc;
     for (int i = 0; i < n; i++) {
       steer_h[i] = steer[i], current_h[i] = current[i];
       sig_steer[i].p[0] = steer[i], sig_current[i].p[0] = current[i];
     }
-    double clock[2] = {0.0, o->dt}, fail = 0.0, qn[AGV_NBODY + 2 * AGV_MAX_UNITS];
-    if ((rc = agv_integrate(m, &held, &opt, 0, 1, clock, q, qn, &fail))) {
+    double clock[2] = {0.0, o->dt}, fail = 0.0, qn[AGV_MAX_STATE];
+    if ((rc = agv_integrate(pm, &held, &opt, 0, 1, clock, q, qn, &fail))) {
       out->last = k;
       return rc;  // as the plant's integrate: non-finite or singular
     }

@@ -55,8 +55,10 @@ int agv_track_tick(const agv_model* m, const agv_tracker* c, agv_tracker_state* 
 // The signed distance of (x, y) from the path near s (left positive): *s, *e and the path's heading *h.
 void agv_track_nearest(const agv_track_ref* r, double x, double y, double* s, double* e, double* h);
 
-// The whole closed loop on the compiled analytic engine from q0 (RK4/RK45 of o over each control period).
-int agv_track_analytic(const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_options* o, const double* q0, agv_track_out* out);
+// The whole closed loop on the compiled analytic engine from q0 (RK4/RK45 of o over each control period): the plant pm, the
+// controller's model m (the same, or the plant's rolling twin: pm's wheels that slip roll in m, their spins after m's state).
+int agv_track_analytic(const agv_model* pm, const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_options* o,
+                       const double* q0, agv_track_out* out);
 
 // Python's a % b (the sign of b).
 double agv_pymod(double a, double b);

@@ -26,6 +26,7 @@ bit: ``tests/test_rl.py``).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -35,7 +36,7 @@ from agv_mj import engines
 from agv_mj.analytic.model import IR, IU, IV, NBODY
 from agv_mj.analytic.run import model_of
 from agv_mj.control.reference import load_path, reference_of
-from agv_mj.control.run import SETTLE_S
+from agv_mj.control.run import SETTLE_S, controller_vehicle
 from agv_mj.control.tracker import Gains, Tracker
 from agv_mj.formats.shipped import resolve
 from agv_mj.vehicle.load import load_spec
@@ -65,7 +66,7 @@ class PathTrackingEnv(gym.Env):
         self.reference = reference_of(load_path(resolve(path, "paths")) if isinstance(path, str) else path, speed_mps)
         self.engine, self.energy_weight, self.diverged_m = engine, float(energy_weight), float(diverged_m)
         self.plant = engines.plant(v, engine=engine)
-        self.model = model_of(v)
+        self.model = model_of(controller_vehicle(v))  # its rolling twin where the wheels slip (control/run.py)
         self.tracker = Tracker(self.model, self.reference, gains)  # the tracked point and the rate; its law is TrackerPolicy's
         self.dt = self.tracker.dt
         self.steps = int(round((self.reference.duration_s + SETTLE_S) / self.dt))
@@ -150,5 +151,6 @@ class TrackerPolicy:
 
     def __call__(self, obs=None) -> np.ndarray:
         env = self.env
-        steer, current = self.tracker(env.k * env.dt, env.measurement)
+        m = env.measurement
+        steer, current = self.tracker(env.k * env.dt, replace(m, q=m.q[: env.model.nstate]))  # (a slipping wheel's spin after it)
         return env.action_of(steer, current)
