@@ -107,12 +107,11 @@ def test_friction_use_of_a_brush_tyred_run_is_the_numpy_laws():
     run = track(spec, reference_of(load_path(resolve("lane_change", "paths")), 0.5), "analytic")
     fig = mission_figures(run, spec)["friction_use"]
     model = Model(spec)
+    zero = np.zeros((1, model.n))  # every sample at once, under the inputs held into it (none at the start)
+    steer, current = np.vstack([zero, run.steer[:-1]]), np.vstack([zero, run.current[:-1]])
+    _, _, fo, F_z = model.evaluate(run.states, steer, current)
     for i, u in enumerate(spec.units):
-        use = 0.0
-        for k in range(len(run.time_s)):
-            steer, current = (run.steer[k - 1], run.current[k - 1]) if k else (np.zeros(model.n), np.zeros(model.n))
-            _, _, fo, F_z = model.evaluate(run.states[k : k + 1], steer[None, :], current[None, :])
-            use = max(use, float(np.hypot(fo["F_n"][0, i], fo["F_ground_long"][0, i]) / (0.3 * F_z[0, i])))
+        use = float(np.max(np.hypot(fo["F_n"][:, i], fo["F_ground_long"][:, i]) / (0.3 * F_z[:, i])))
         assert fig[u.name]["max_friction_use"] == pytest.approx(use, rel=1e-9), u.name
     assert 0 < max(f["max_friction_use"] for f in fig.values()) < 1  # a lane change at 0.5 m/s asks a fraction of mu = 0.3
     linear = track(load_spec(resolve("concic3", "models")), reference_of(load_path(resolve("straight", "paths")), 0.5), "analytic")
