@@ -271,3 +271,76 @@ def test_sigterm_is_handled_like_an_interrupt(tmp_path):
 def test_closed_pipe_is_quiet():
     r = subprocess.run(f"{sys.executable} -m agv_mj describe concic3 | head -1", shell=True, capture_output=True, text=True)
     assert "Traceback" not in r.stderr and "Exception ignored" not in r.stderr
+
+
+def test_runs_on_threads_keep_their_own_warnings_and_write_no_log_file(tmp_path, monkeypatch):
+    """Closed-loop MuJoCo runs on two threads (the compiled loop releases the GIL), every other one unstable: each unstable run
+    stops with MuJoCo's warning in one line, the stable ones finish, and no thread's warning reaches MUJOCO_LOG.TXT (one thread
+    leaving its block must not take the handler from another's)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from agv_mj.control.reference import load_path, reference_of
+    from agv_mj.control.run import track
+    from agv_mj.control.tracker import Gains
+    from agv_mj.errors import EngineError
+    from agv_mj.formats.shipped import resolve
+    from agv_mj.vehicle.load import load_spec
+
+    monkeypatch.chdir(tmp_path)
+    spec = load_spec(resolve("concic2", "models"))
+    ref = reference_of(load_path(resolve("straight", "paths")), 0.5)
+
+    def one(k):
+        try:
+            track(spec, ref, "mujoco", gains=Gains(wheel_bandwidth_radps=1e7 if k % 2 else 40.0))
+            return "finished"
+        except EngineError as e:
+            return str(e)
+
+    with ThreadPoolExecutor(2) as pool:
+        out = list(pool.map(one, range(4)))
+    assert out[0::2] == ["finished"] * 2
+    assert all(m.startswith("MuJoCo stopped the run") and "\n" not in m for m in out[1::2]), out
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_a_thread_leaving_its_block_leaves_anothers_handler(tmp_path, monkeypatch):
+    """captured_warnings on two threads, in the order that lost warnings: S enters, U enters, S leaves, then U's step warns (a NaN
+    control). U's list has it, S's has nothing, and nothing went to MuJoCo's default handler (MUJOCO_LOG.TXT)."""
+    import threading
+
+    import mujoco
+
+    from agv_mj.mujoco.runner import captured_warnings
+
+    monkeypatch.chdir(tmp_path)
+    m = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><joint name="j"/><geom size="0.1"/></body></worldbody><actuator><motor joint="j"/></actuator></mujoco>'
+    )
+    s_in, u_in, s_out = threading.Event(), threading.Event(), threading.Event()
+    lists = {}
+
+    def s_thread():
+        with captured_warnings() as caught:
+            s_in.set()
+            u_in.wait(5)
+        lists["S"] = caught
+        s_out.set()
+
+    def u_thread():
+        s_in.wait(5)
+        with captured_warnings() as caught:
+            u_in.set()
+            s_out.wait(5)
+            d = mujoco.MjData(m)
+            d.ctrl[0] = float("nan")
+            mujoco.mj_step(m, d)
+        lists["U"] = caught
+
+    threads = [threading.Thread(target=f) for f in (s_thread, u_thread)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(10)
+    assert lists["S"] == [] and len(lists["U"]) == 1 and "ctrl" in lists["U"][0].lower(), lists
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -89,7 +89,7 @@ def batch_throughput(runs: int = 256, vehicle: str = "concic3", path: str = "lan
         return float(r.time_s[-1])
 
     t0 = time.perf_counter()
-    with ThreadPoolExecutor(workers) as pool:  # the analytic loop releases the GIL; MuJoCo's holds it (its warning handler is Python's)
+    with ThreadPoolExecutor(workers) as pool:  # both engines' compiled loops release the GIL
         sims = list(pool.map(one, speeds))
     wall = time.perf_counter() - t0
     print(

@@ -12,8 +12,9 @@ tick are computed here, vectorised, before the run.
 * MuJoCo: ``agv_track_mujoco`` in ``libagv_mj_track.so`` (the same model and
   controller sources, linked with ``libmujoco``) steps MuJoCo's own
   ``mjData`` with the native wheel-law plugin; it measures the state from the
-  sensors as :class:`~agv_mj.engines.mujoco.MujocoPlant` does. Called with the
-  GIL held: MuJoCo's warning handler is Python's while a run lasts.
+  sensors as :class:`~agv_mj.engines.mujoco.MujocoPlant` does. The GIL is
+  released: MuJoCo's warning handler is Python's while a run lasts, and the
+  bindings' trampoline acquires the GIL before it calls it.
 """
 
 from __future__ import annotations
@@ -231,7 +232,8 @@ def track_library():
         path = libraries.library_path(TRACK_LIBRARY, ENV_VAR)
         if path is None or not path.exists():
             return None
-        L = C.PyDLL(str(path))  # the GIL held: MuJoCo calls Python's warning handler
+        # The GIL released (runs go on threads): MuJoCo's Python warning handler takes it back itself (mujoco's callbacks.cc).
+        L = C.CDLL(str(path))
         L.agv_track_mujoco.argtypes = [
             C.c_void_p,
             C.c_void_p,

@@ -22,6 +22,8 @@ stops the run with an error that names the time and the quantity.
 from __future__ import annotations
 
 import contextlib
+import sys
+import threading
 from dataclasses import dataclass
 
 import mujoco
@@ -48,17 +50,48 @@ WARNINGS = {
 }
 
 
+class _Warnings:
+    """One process-wide MuJoCo warning handler while any thread is inside :func:`captured_warnings`: MuJoCo calls it on the thread
+    whose step warned (the bindings take the GIL first), and it appends to that thread's innermost block's list."""
+
+    lock = threading.Lock()
+    depth = 0
+    previous = None
+    local = threading.local()
+
+    @classmethod
+    def handle(cls, msg: str) -> None:
+        caught = getattr(cls.local, "caught", None)
+        if caught is not None:
+            caught.append(msg)
+        elif callable(cls.previous):  # a thread outside any block: the handler it would have had
+            cls.previous(msg)
+        else:
+            print(f"MuJoCo warning: {msg}", file=sys.stderr)
+
+
 @contextlib.contextmanager
 def captured_warnings():
-    """MuJoCo's warnings collected into a list while the block runs, instead of printed and appended to
-    ``MUJOCO_LOG.TXT`` in the working directory (MuJoCo's default); the previous handler is restored."""
-    caught: list[str] = []
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(caught.append)
+    """MuJoCo's warnings of this thread collected into a list while the block runs, instead of printed and appended to
+    ``MUJOCO_LOG.TXT`` in the working directory (MuJoCo's default); the previous handler is restored when the last block in the
+    process ends (threads running models at once each keep their own list)."""
+    w = _Warnings
+    with w.lock:
+        if w.depth == 0:
+            w.previous = mujoco.get_mju_user_warning()
+            mujoco.set_mju_user_warning(w.handle)
+        w.depth += 1
+    outer, caught = getattr(w.local, "caught", None), []
+    w.local.caught = caught
     try:
         yield caught
     finally:
-        mujoco.set_mju_user_warning(previous)
+        w.local.caught = outer
+        with w.lock:
+            w.depth -= 1
+            if w.depth == 0:
+                mujoco.set_mju_user_warning(w.previous)
+                w.previous = None
 
 
 @dataclass(frozen=True, kw_only=True)
