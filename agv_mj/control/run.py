@@ -85,8 +85,8 @@ def controller_vehicle(vehicle):
     twin, the same vehicle with every wheel rolling (``tyre.slip_stiffness_N`` and the brakes' anti-lock taken out) on a uniform floor.
 
     The tracker's inverse dynamics asks for accelerations of rolling wheels (a = a0 + B i); a slipping wheel's spin is the plant's
-    own state, which the wheel-speed loop regulates from the measured spins like an encoder. The controller does not know the
-    floor's patches: its side forces are the tyres' own mu's.
+    own state, which the tracker does not feed back (its wheel-speed loop regulates each wheel's rolling speed over the ground,
+    docs/control.md). The controller does not know the floor's patches: its side forces are the tyres' own mu's.
     """
     spec = vehicle.spec
     if not vehicle.arrays.nspin and not spec.floor.patches:

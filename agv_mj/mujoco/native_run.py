@@ -6,7 +6,7 @@ of them with the GIL released (batches run on threads), turning the ideally
 steered forks in the model between steps. Without it a steered run was one
 ``mujoco.rollout`` call per step (each change of a steering angle ends a
 chunk: about 75 us of Python per 5 us step). The rollout path stays as its
-twin where the library is not built; ``tests/test_mujoco.py`` holds the two to
+twin where the library is not built; ``tests/test_plugin.py`` holds the two to
 the same trace bit for bit.
 """
 

@@ -6,7 +6,7 @@
 // (computed in it). It is the loop of MuJoCo's rollout (python/mujoco/
 // rollout.cc: ctrl set, mj_step, warnings counted from the stretch's start)
 // without a call per fork change, so the trace is the chunked rollout's bit
-// for bit (tests/test_mujoco.py).
+// for bit (tests/test_plugin.py).
 
 #include <math.h>
 #include <mujoco/mujoco.h>
