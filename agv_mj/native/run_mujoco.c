@@ -25,9 +25,10 @@ typedef struct {
   double* sens;   // (n_out + 1) x nsensordata: the sensors of each output step
 } agv_open_loop;
 
-// Steps k0 .. k1 - 1. Returns k1, or k + 1 when step k raised one of the stopping warnings.
+// Steps k0 .. k1 - 1. Returns k1, or k + 1 when step k raised one of the stopping warnings. The sensors are computed only in
+// the output steps (mjDSBL_SENSOR in the others: they feed nothing back, so the states are the same bit for bit).
 EXPORT int agv_run_mujoco(mjModel* m, mjData* d, const agv_open_loop* r, int k0, int k1) {
-  const int nstate = mj_stateSize(m, mjSTATE_FULLPHYSICS), ns = m->nsensordata;
+  const int nstate = mj_stateSize(m, mjSTATE_FULLPHYSICS), ns = m->nsensordata, flags = m->opt.disableflags;
   for (int i = 0; i < mjNWARNING; i++) d->warning[i].number = 0;
   for (int k = k0; k < k1; k++) {
     for (int f = 0; f < r->nforks; f++) {  // build.py's axis_angle_quat, the same operations
@@ -39,7 +40,9 @@ EXPORT int agv_run_mujoco(mjModel* m, mjData* d, const agv_open_loop* r, int k0,
     for (int a = 0; a < r->nu; a++) d->ctrl[a] = r->ctrl[(size_t)k * r->nu + a];
     const int out = k % r->per_out == 0;
     if (out) mj_getState(m, d, r->state + (size_t)(k / r->per_out) * nstate, mjSTATE_FULLPHYSICS);
+    m->opt.disableflags = out ? flags : flags | mjDSBL_SENSOR;
     mj_step(m, d);
+    m->opt.disableflags = flags;
     if (out) mju_copy(r->sens + (size_t)(k / r->per_out) * ns, d->sensordata, ns);
     for (int j = 0; j < r->nwarn; j++)
       if (d->warning[r->warn[j]].number) return k + 1;

@@ -99,7 +99,10 @@ EXPORT int agv_track_mujoco(mjModel* mm, mjData* d, const agv_model* m, const ag
       mjtNum* quat = mm->body_quat + 4 * io->fork_body[f];
       quat[0] = cos(hh), quat[1] = sn * io->fork_axis[3 * f], quat[2] = sn * io->fork_axis[3 * f + 1], quat[3] = sn * io->fork_axis[3 * f + 2];
     }
+    const int flags = mm->opt.disableflags;  // the period's steps without sensors: only measure reads them (after mj_forward)
+    mm->opt.disableflags = flags | mjDSBL_SENSOR;
     for (int s = 0; s < io->nstep; s++) mj_step(mm, d);
+    mm->opt.disableflags = flags;
     for (int j = 0; j < io->nwarn; j++) {
       const mjWarningStat* ws = d->warning + io->warn[j];
       if (ws->number) {
