@@ -117,10 +117,11 @@ def compare(case: Case) -> Result:
     # MuJoCo's runs on threads (its loop releases the GIL), the longest first: h/4 beside h/2, h and the variants on two cores.
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         runs = {k: pool.submit(run_mujoco, case, timestep_s=h / k) for k in sorted(REFINEMENTS, reverse=True)}
-        var_runs = {name: pool.submit(run_mujoco, case, s) for name, s in case.variant_schedules().items()}
+        schedules = case.variant_schedules()
+        var_runs = {name: pool.submit(run_mujoco, case, s) for name, s in schedules.items()}
         ms = [runs[k].result() for k in REFINEMENTS]
         t2 = time.perf_counter()
-        variants = {name: (run_analytic(case, s), var_runs[name].result()) for name, s in case.variant_schedules().items()}
+        variants = {name: (run_analytic(case, s), var_runs[name].result()) for name, s in schedules.items()}
     t3 = time.perf_counter()
     budgets = signal_budgets(case.signals, a, ms, case.schedule.jumps())
     pose = pose_budget(case.final_pose, a, ms)

@@ -24,7 +24,6 @@ import ctypes as C
 import mujoco
 import numpy as np
 
-from agv_mj import libraries
 from agv_mj.analytic import compiled
 from agv_mj.analytic.compiled import _D, _I, _d, _ptr
 from agv_mj.control.inverse import RCOND
@@ -32,7 +31,7 @@ from agv_mj.control.tracker import HOLD_MPS, Tracker
 from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.engines.mujoco import MujocoPlant
 from agv_mj.errors import EngineError
-from agv_mj.mujoco.native_run import ENV_VAR, TRACK_LIBRARY
+from agv_mj.mujoco import native_run
 
 RCOND_RIGID = 1e-6  # Tracker.rigid_part's pinv
 WARNING = 11  # AGV_TRACK_WARNING (control.h): MuJoCo raised one of the warnings that stop a run
@@ -212,10 +211,9 @@ def run_analytic(plant, ctl: Tracker, reference, t: np.ndarray, *, window_m: flo
     opts = compiled._Options(method=0 if o.method == "rk4" else 1, dt=o.dt_s, rtol=o.rtol, atol=o.atol, output_dt=ctl.dt)
     rec = Records(len(t), plant.model.nstate, ctl.model.n, None)  # the plant's states (a slipping wheel's spin after the controller's)
     q0 = _d(plant.model.initial_state())
-    # The plant and the controller's model: one structure, or the plant's rolling twin's (control/run.py's controller_vehicle).
-    ctl_cm = plant.cm if ctl.model is plant.model else ctl.inv.cm
+    # The plant and the controller's model: the same structure, or the plant's rolling twin's (control/run.py's controller_vehicle).
     L = _analytic_lib()
-    rc = L.agv_track_analytic(plant.cm.ref(), ctl_cm.ref(), C.byref(tk), C.byref(rf), C.byref(opts), _ptr(q0), C.byref(rec.struct))
+    rc = L.agv_track_analytic(plant.cm.ref(), ctl.inv.cm.ref(), C.byref(tk), C.byref(rf), C.byref(opts), _ptr(q0), C.byref(rec.struct))
     _raise(rc, rec, ctl.dt)
     return rec
 
@@ -226,14 +224,13 @@ _track_lib = None
 
 
 def track_library():
-    """``libagv_mj_track.so``, loaded once, or None where it is not built (the Python loop runs)."""
+    """``libagv_mj_track.so`` (loaded by :func:`agv_mj.mujoco.native_run.library`, GIL released) with ``agv_track_mujoco`` bound,
+    or None where it is not built (the Python loop runs)."""
     global _track_lib
     if _track_lib is None:
-        path = libraries.library_path(TRACK_LIBRARY, ENV_VAR)
-        if path is None or not path.exists():
+        L = native_run.library()
+        if L is None:
             return None
-        # The GIL released (runs go on threads): MuJoCo's Python warning handler takes it back itself (mujoco's callbacks.cc).
-        L = C.CDLL(str(path))
         L.agv_track_mujoco.argtypes = [
             C.c_void_p,
             C.c_void_p,

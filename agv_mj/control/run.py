@@ -156,22 +156,22 @@ def ground_forces(model, run: TrackRun) -> tuple[np.ndarray, np.ndarray]:
     """The law's side and longitudinal ground forces ``(k, 2, n)`` at each sample of an analytic run, under the inputs held into it
     (sample k's are those commanded at k - 1; none at the start), and the floor's mu under each wheel ``(k, n)``."""
     out = np.zeros((len(run.time_s), 2, model.n))
-    zero = np.zeros(model.n)
-    held = np.vstack([zero[None], run.steer[:-1]])
+    zero = np.zeros((1, model.n))
+    steer, current = np.vstack([zero, run.steer[:-1]]), np.vstack([zero, run.current[:-1]])
     for k, q in enumerate(run.states):
-        _, o = point.outputs(model.compiled, q, held[k], run.current[k - 1] if k else zero)
+        _, o = point.outputs(model.compiled, q, steer[k], current[k])
         out[k] = o[1], o[2]
     mu = np.broadcast_to(model.arr.mu, (len(run.time_s), model.n))
     if len(model.arr.patches):
-        mu = model.wheels(run.states, held)["mu"]
+        mu = model.wheels(run.states, steer)["mu"]
     return out, np.array(mu)
 
 
 def _python_loop(plant, ctl: Tracker, reference: Reference, engine: str, t: np.ndarray, diverged_m: float) -> TrackRun:
     """The closed loop with the Python tracker at every tick."""
-    ns, n, T = ctl.model.nstate, ctl.model.n, ctl.dt
+    n, T = ctl.model.n, ctl.dt
     k_end = len(t) - 1
-    Q = np.zeros((k_end + 1, len(plant.measure().q)))  # the plant's state: the controller's, then a slipping wheel's spin
+    Q = None  # the plant's states (the controller's, then a slipping wheel's spin), sized at the first measurement
     P, RP = np.zeros((k_end + 1, 2)), np.zeros((k_end + 1, 2))
     S, I, W, Z = np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.zeros((k_end + 1, n)), np.full((k_end + 1, n), np.nan)
     E, H = np.zeros(k_end + 1), np.zeros(k_end + 1)
@@ -181,7 +181,9 @@ def _python_loop(plant, ctl: Tracker, reference: Reference, engine: str, t: np.n
     last = k_end
     for k in range(k_end + 1):
         meas = plant.measure()
-        steer, current = ctl(t[k], replace(meas, q=meas.q[:ns]))
+        if Q is None:
+            Q = np.zeros((k_end + 1, len(meas.q)))
+        steer, current = ctl(t[k], meas)
         Q[k], S[k], I[k], W[k] = meas.q, steer, current, meas.omega
         if meas.F_z is not None:
             Z[k] = meas.F_z

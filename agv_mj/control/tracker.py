@@ -132,7 +132,7 @@ class Tracker:
         return math.cos(th) * dx + math.sin(th) * dy, -math.sin(th) * dx + math.cos(th) * dy, wrap(r["heading"] - th)
 
     def __call__(self, t: float, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
-        q = m.q
+        q = m.q[: self.model.nstate]  # (a slipping plant's spins follow the controller's state: control/run.py)
         omega = self.rolling_speeds(q)
         self.last_ref = r = self.ref.at(t)  # kept for the caller's metrics
         e_x, e_y, e_th = self.errors(q, r)

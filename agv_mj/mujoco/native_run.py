@@ -57,20 +57,26 @@ def library():
     return _lib
 
 
-def step_run(L, m: mujoco.MjModel, d: mujoco.MjData, ctrl, ideal, forks, per_out: int, n_out: int, warnings, progress=None):
-    """Steps ``0 .. n_out per_out - 1`` from ``d``'s state: the full physics states before the output steps and their sensors,
-    ``(n_out, nstate)`` and ``(n_out, nsensordata)``, and the step count done (less than all where a warning of ``warnings`` stopped
-    the run: ``d`` holds its counters).
+def step_run(L, m: mujoco.MjModel, d: mujoco.MjData, ctrl, ideal, forks, per_out: int, sens: np.ndarray, warnings, progress=None):
+    """Steps ``0 .. n_out per_out - 1`` from ``d``'s state, ``n_out = len(sens) - 1``: the output steps' sensors into the rows of
+    ``sens`` but the last (C-contiguous ``(n_out + 1, nsensordata)``); returns the full physics states before those steps,
+    ``(n_out, nstate)``, and the step count done (less than all where a warning of ``warnings`` stopped the run: ``d`` holds its
+    counters).
     """
+    n_out = len(sens) - 1
     K = n_out * per_out
     ctrl, ideal = np.ascontiguousarray(ctrl, dtype=np.float64), np.ascontiguousarray(ideal, dtype=np.float64)
-    if ctrl.shape != (K + 1, m.nu) or ideal.shape != (K + 1, len(forks)):
-        raise ValueError(f"internal: controls {ctrl.shape} and steering {ideal.shape} for {K} steps of a model with {m.nu} actuators")
+    if (
+        ctrl.shape != (K + 1, m.nu)
+        or ideal.shape != (K + 1, len(forks))
+        or sens.shape[1:] != (m.nsensordata,)
+        or not sens.flags.c_contiguous
+    ):
+        raise ValueError(f"internal: controls {ctrl.shape}, steering {ideal.shape} and sensor rows {sens.shape} for {K} steps")
     body = np.array(forks.bodies or [0], dtype=np.intc)
     axis = np.ascontiguousarray(np.reshape(forks.axes, (-1,)) if len(forks) else [0.0], dtype=np.float64)
     warn = np.array([int(w) for w in warnings] or [0], dtype=np.intc)
-    states = np.zeros((n_out + 1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
-    sens = np.zeros((n_out + 1, m.nsensordata))
+    states = np.zeros((n_out, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
     ptr = lambda a, kind=_D: a.ctypes.data_as(kind)  # noqa: E731
     io = _OpenLoop(
         nu=m.nu,
@@ -90,7 +96,7 @@ def step_run(L, m: mujoco.MjModel, d: mujoco.MjData, ctrl, ideal, forks, per_out
         k1 = min(K, k0 + stretch)
         done = L.agv_run_mujoco(m._address, d._address, C.byref(io), k0, k1)
         if done != k1:
-            return states[:n_out], sens[:n_out], done
+            return states, done
         if progress is not None:
             progress(k1 / K)
-    return states[:n_out], sens[:n_out], K
+    return states, K

@@ -200,16 +200,16 @@ def run_compiled(
         raise EngineError("the compiled runner needs the native plugin law; the Python law runs in run_reference")
     dt, per_out, K = sampling.dt, sampling.per_out, sampling.steps
     ideal = controls.ideal
-    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state = np.zeros(mujoco.mj_stateSize(m, full))
     out = _Samples(m, sampling, len(readout.names))
     L = native_run.library() if native else None
     if L is not None:  # stepped in C (native_run.py), the GIL released
-        rows, sens, done = native_run.step_run(L, m, d, controls.ctrl, ideal, forks, per_out, sampling.n_out, WARNINGS, progress)
+        rows, done = native_run.step_run(L, m, d, controls.ctrl, ideal, forks, per_out, out.sens, WARNINGS, progress)
         if done < K:
             check_warnings(d, done * dt)
             raise EngineError(f"internal: the run stopped at step {done} of {K} without a warning of MuJoCo's that stops a run")
-        out.sens[:-1], out.F_z[:-1], out.qpos[:-1] = sens, readout.state_loads(rows), rows[:, 1 : 1 + m.nq]
+        out.F_z[:-1], out.qpos[:-1] = readout.state_loads(rows), rows[:, 1 : 1 + m.nq]
+        full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.zeros(mujoco.mj_stateSize(m, full))
         mujoco.mj_getState(m, d, state, full)
     else:
         state = _rollout_chunks(m, d, controls, sampling, readout, forks, out, progress)

@@ -26,7 +26,6 @@ bit: ``tests/test_rl.py``).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -151,6 +150,5 @@ class TrackerPolicy:
 
     def __call__(self, obs=None) -> np.ndarray:
         env = self.env
-        m = env.measurement
-        steer, current = self.tracker(env.k * env.dt, replace(m, q=m.q[: env.model.nstate]))  # (a slipping wheel's spin after it)
+        steer, current = self.tracker(env.k * env.dt, env.measurement)
         return env.action_of(steer, current)
