@@ -42,9 +42,11 @@ target_compile_options(agv_mj_analytic PRIVATE -O2 -Wall -Wextra -ffp-contract=o
 # the same model and controller sources; loaded with ctypes by
 # agv_mj/control/native.py) and the open loop (agv_mj/native/run_mujoco.c,
 # agv_mj/mujoco/native_run.py). Only agv_track_mujoco and agv_run_mujoco are exported.
-add_library(agv_mj_track SHARED agv_mj/native/analytic.c agv_mj/native/control.c agv_mj/native/track_mujoco.c agv_mj/native/run_mujoco.c)
+add_library(agv_mj_track SHARED agv_mj/native/analytic.c agv_mj/native/control.c agv_mj/native/track_mujoco.c agv_mj/native/run_mujoco.c
+  agv_mj/native/quiet_timers.c)
 target_include_directories(agv_mj_track PRIVATE "${MUJOCO_DIR}/include")
-target_link_libraries(agv_mj_track PRIVATE "${MUJOCO_LIB}" m)
+find_package(Threads REQUIRED)  # quiet_timers.c: a lock around MuJoCo's global clock callback
+target_link_libraries(agv_mj_track PRIVATE "${MUJOCO_LIB}" m Threads::Threads)
 target_compile_options(agv_mj_track PRIVATE -O2 -Wall -Wextra -ffp-contract=off)
 set_target_properties(agv_mj_track PROPERTIES
   C_VISIBILITY_PRESET hidden

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
+from pathlib import Path
 
 import numpy as np
 
@@ -14,6 +16,7 @@ MOTOR = {
     "viscous_damping_Nms_per_rad": 0.0228,
 }
 RR = {"model": "constant", "f_r": 0.02}
+MODELS = Path(__file__).parent.parent / "models"
 
 
 def driving(name, x, y, **kw):
@@ -168,3 +171,22 @@ def digest(trace) -> str:
         h.update(c.encode())
         h.update(np.ascontiguousarray(trace[c], dtype=float).tobytes())
     return h.hexdigest()
+
+
+@functools.cache
+def shipped_vehicle(name: str, model=None):
+    """A shipped model (``models/<name>.toml``) prepared under ``model`` options, one object per process."""
+    from agv_mj.formats.options import ModelOptions
+    from agv_mj.vehicle.load import load_spec
+    from agv_mj.vehicle.prepared import prepare
+
+    return prepare(load_spec(MODELS / f"{name}.toml"), model or ModelOptions())
+
+
+@functools.cache
+def derived(vehicle):
+    """``derive(vehicle)`` once per process (a shipped model's name, or a prepared vehicle by identity): sympy's derivations are
+    the suite's slowest pure-Python work, and several tests read the same one."""
+    from agv_mj.equations.derive import derive
+
+    return derive(shipped_vehicle(vehicle) if isinstance(vehicle, str) else vehicle)

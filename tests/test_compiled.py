@@ -86,8 +86,8 @@ def test_four_dof_with_a_sprung_mass_and_dynamic_loads():
         for q, steer, current in random_states(model, rng):
             assert close(model.rhs(q[None], steer[None], current[None])[0], point.rhs(cm, q, steer, current))
         sched = exciting_schedule(spec)
-        a = simulate(spec, sched, duration_s=0.15, options=AnalyticOptions(engine="numpy"))  # its last input step at 0.1 s
-        b = simulate(spec, sched, duration_s=0.15)
+        a = simulate(spec, sched, duration_s=0.13, options=AnalyticOptions(engine="numpy"))  # its last input step by 0.1 s
+        b = simulate(spec, sched, duration_s=0.13)
         for col in ("roll_rad", "p_radps", "r_radps", "front.F_z_N", "rl.F_z_N"):
             assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * max(float(np.max(np.abs(a[col]))), 1e-300), col
 
@@ -140,13 +140,13 @@ def test_signals_evaluate_like_the_reference(sig):
 
 
 def exciting_schedule(spec) -> Schedule:
-    """Unequal currents (a turn), steering steps and sines, every one of them within the first 0.18 s: every state moves."""
+    """Unequal currents (a turn), steering steps and sines, every one of them by 0.1 s: every state moves."""
     cur, steer = {}, {}
     for k, u in enumerate(spec.units):
         if u.driven:
-            cur[u.name] = Signal.step(2.0 + 0.7 * k, time_s=0.02 * k)
+            cur[u.name] = Signal.step(2.0 + 0.7 * k, time_s=0.01 * k)
         if u.steered:
-            steer[u.name] = Signal.sine(0.15, 1.1 + 0.2 * k, start_s=0.05) if k % 2 else Signal.step(0.1, time_s=0.1 + 0.015 * k)
+            steer[u.name] = Signal.sine(0.15, 1.1 + 0.2 * k, start_s=0.03) if k % 2 else Signal.step(0.1, time_s=0.05 + 0.01 * k)
     return Schedule(duration_s=1.0, current_A=cur, steer_rad=steer)
 
 
@@ -155,7 +155,7 @@ def exciting_schedule(spec) -> Schedule:
 def test_whole_rk4_runs_agree(path, options):
     spec = load_spec(path)
     sched = exciting_schedule(spec)
-    run = lambda engine: simulate(prepare(spec, options), sched, duration_s=0.22, options=AnalyticOptions(engine=engine))  # noqa: E731
+    run = lambda engine: simulate(prepare(spec, options), sched, duration_s=0.13, options=AnalyticOptions(engine=engine))  # noqa: E731
     a, b = run("numpy"), run("compiled")
     assert a.names == b.names
     for col in a.names:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from agv_mj.formats.docs import stale
 from agv_mj.formats.reference import declared_paths
 from agv_mj.formats.vehicle import VehicleSpec
@@ -12,6 +14,7 @@ from agv_mj.formats.vehicle import VehicleSpec
 DOCS = Path(__file__).parent.parent / "docs"
 
 
+@pytest.mark.xdist_group("equations")  # docs/equations.md derives every shipped vehicle: beside tests/test_equations.py
 def test_generated_tables_are_current():
     """Every generated block but docs/compare.md's results and claims, whose rows tests/test_parity.py checks case by case (on
     the worker that runs the case)."""

@@ -26,18 +26,18 @@ from agv_mj.analytic.model import IR, IU, IV, Model  # noqa: E402
 from agv_mj.cli import main  # noqa: E402
 from agv_mj.compare.case import load_case  # noqa: E402
 from agv_mj.control.linear import cruise_point, linearise  # noqa: E402
-from agv_mj.equations.derive import derive  # noqa: E402
 from agv_mj.equations.generate import GeneratedModel  # noqa: E402
 from agv_mj.equations.linear import Linearisation  # noqa: E402
 from agv_mj.equations.render import as_json, latex, markdown, read_expr  # noqa: E402
 from agv_mj.formats.options import AnalyticOptions, ModelOptions  # noqa: E402
 from agv_mj.vehicle.load import load_spec, parse_spec  # noqa: E402
 from agv_mj.vehicle.prepared import prepare  # noqa: E402
-from helpers import caster, driving, single_track_closed_form, steered, vehicle  # noqa: E402
+from helpers import caster, derived, driving, shipped_vehicle, single_track_closed_form, steered, vehicle  # noqa: E402
 
 ROOT = Path(__file__).parent.parent
 MODELS = ROOT / "models"
 SHIPPED = sorted(p.stem for p in MODELS.glob("*.toml"))
+pytestmark = pytest.mark.xdist_group("equations")  # one worker: the derivations (helpers.derived) once per process
 
 
 def _spec(name):
@@ -56,7 +56,7 @@ def _type_b(**steering):
 
 def _scenarios():
     """(id, prepared vehicle): every shipped model as shipped, then every reading agv-mj offers."""
-    out = [(name, prepare(_spec(name))) for name in SHIPPED]
+    out = [(name, shipped_vehicle(name)) for name in SHIPPED]
     c3 = _spec("concic3")
     shares = {"rear": 0.4507, "front": 0.5493, "left_caster": 0.0, "right_caster": 0.0}
     c3_dyn = replace(c3, load=replace(c3.load, model="dynamic", shares=shares))
@@ -110,7 +110,7 @@ def _rel(a, b):
 @pytest.mark.parametrize("name,vehicle_", SCENARIOS, ids=[s[0] for s in SCENARIOS])
 def test_generated_rhs_equals_the_numpy_reference_and_the_compiled_engine(name, vehicle_):
     model = Model(vehicle_)
-    gen = GeneratedModel(derive(vehicle_))
+    gen = GeneratedModel(derived(vehicle_))
     q, steer, current = _states(model, np.random.default_rng(7))
     ref = model.rhs(q, steer, current)
     got = gen.rhs(q, steer, current)
@@ -122,8 +122,8 @@ def test_generated_rhs_equals_the_numpy_reference_and_the_compiled_engine(name, 
 
 def test_generated_rhs_with_voltage_driven_motors():
     """CONCIC-2 (k_e given): one motor on a voltage, the other on its current (NaN voltage), as the engines take them."""
-    v = prepare(_spec("concic2"))
-    model, gen = Model(v), GeneratedModel(derive(v))
+    v = shipped_vehicle("concic2")
+    model, gen = Model(v), GeneratedModel(derived(v))
     q, steer, current = _states(model, np.random.default_rng(3))
     volt = np.full(current.shape, np.nan)
     volt[:, 0] = np.random.default_rng(4).uniform(-24, 24, q.shape[0])
@@ -134,8 +134,8 @@ def test_generated_rhs_with_voltage_driven_motors():
 
 def test_a_wrong_parameter_is_seen():
     """The twin test can fail: one unit's cornering stiffness off by 1 % is far beyond 1e-12."""
-    v = prepare(_spec("concic3"))
-    model, gen = Model(v), GeneratedModel(derive(v))
+    v = shipped_vehicle("concic3")
+    model, gen = Model(v), GeneratedModel(derived(v))
     q, steer, current = _states(model, np.random.default_rng(1))
     gen.params["C_alpha_1"] *= 1.01
     assert _rel(gen.rhs(q, steer, current), model.rhs(q, steer, current)) > 1e-6
@@ -153,20 +153,22 @@ def _rk4(f, q, dt, steps):
 
 @pytest.mark.parametrize("name", ["concic3", "concic2"])
 def test_a_whole_run_of_the_generated_model_equals_the_engine(name):
-    """0.3 s from rest at constant inputs (RK4 at the engine's fixed step): the generated model integrated here, the engine's run."""
+    """0.15 s from rest at constant inputs (RK4 at the engine's fixed step): the generated model integrated here, the engine's run."""
     import agv_mj
     from agv_mj.formats.signals import Schedule, Signal
 
-    v = prepare(_spec(name))
-    model, gen = Model(v), GeneratedModel(derive(v))
+    v = shipped_vehicle(name)
+    model, gen = Model(v), GeneratedModel(derived(v))
     cur = {u.name: Signal.constant(3.0 if i % 2 else 2.0) for i, u in enumerate(v.spec.units) if u.driven}
     st = {u.name: Signal.constant(0.05 * (1 if i else -1)) for i, u in enumerate(v.spec.units) if u.steered}
     sched = Schedule(current_A=cur, steer_rad=st)
     dt = 5e-4
-    trace = agv_mj.simulate(v, sched, engine="analytic", analytic=AnalyticOptions(method="rk4", dt_s=dt), duration_s=0.3, output_dt_s=0.15)
+    trace = agv_mj.simulate(
+        v, sched, engine="analytic", analytic=AnalyticOptions(method="rk4", dt_s=dt), duration_s=0.15, output_dt_s=0.075
+    )
     steer = np.array([[0.05 * (1 if i else -1) if u.steered else 0.0 for i, u in enumerate(v.spec.units)]])
     current = np.array([[(3.0 if i % 2 else 2.0) if u.driven else 0.0 for i, u in enumerate(v.spec.units)]])
-    q = _rk4(lambda x: gen.rhs(x, steer, current), model.initial_state(1), dt, 600)[0]
+    q = _rk4(lambda x: gen.rhs(x, steer, current), model.initial_state(1), dt, 300)[0]
     final = {"X_m": q[0], "Y_m": q[1], "u_mps": q[IU], "r_radps": q[IR]}
     for col, val in final.items():
         want = float(trace[col][-1])
@@ -182,7 +184,7 @@ def test_symbolic_jacobian_against_the_single_track_closed_form():
     model = Model(spec)
     U = 0.5
     q, steer, current = cruise_point(model, U)
-    A, B = Linearisation(derive(spec)).at(q, steer, current)
+    A, B = Linearisation(derived("four_ds")).at(q, steer, current)
     expect, cA, Am, _, _ = single_track_closed_form(spec, model.arr, U)  # the reference's mass matrix (as tests/test_control.py)
     got = A[np.ix_([IV, IR], [IV, IR])]
     np.testing.assert_allclose(got, expect, rtol=1e-12, atol=1e-12 * np.abs(expect).max())
@@ -190,7 +192,7 @@ def test_symbolic_jacobian_against_the_single_track_closed_form():
 
 
 JACOBIAN_CASES = {
-    "turtlebot3_burger": lambda: prepare(_spec("turtlebot3_burger")),
+    "turtlebot3_burger": lambda: shipped_vehicle("turtlebot3_burger"),
     "concic3-free-casters-dynamic-loads": lambda: dict(SCENARIOS)["concic3-free-casters-dynamic-loads"],
 }
 
@@ -211,7 +213,7 @@ def test_symbolic_jacobian_against_central_differences(name):
         q[IV] = 0.02
     q[8 : 8 + model.nsw] += 0.2
     steer = steer + 0.1 * model.is_steered
-    A, B = Linearisation(derive(v)).at(q, steer, current)
+    A, B = Linearisation(derived(v)).at(q, steer, current)
     A_fd, B_fd = linearise(model, q, steer, current)
     reach = [j for j in range(len(q)) if not (spec.dof < 3 and j == IV) and not (spec.dof < 4 and j in (3, 6))]
     sc = np.abs(A_fd).max()
@@ -259,12 +261,12 @@ def test_latex_document_parses_with_known_macros_only(tmp_path):
     text = out.read_text()
     _check_latex(text)
     assert r"\begin{document}" in text and text.rstrip().endswith(r"\end{document}")
-    _check_latex(latex(derive(_spec("six_wheel_agv")), num=True))
+    _check_latex(latex(derived("six_wheel_agv"), num=True))
 
 
 def test_markdown_math_blocks_parse():
     pytest.importorskip("pylatexenc")
-    md = markdown(derive(_spec("concic2")))
+    md = markdown(derived("concic2"))
     blocks = re.findall(r"\$\$\n(.*?)\n\$\$", md, flags=re.S)
     assert len(blocks) > 50
     for b in blocks:
@@ -272,11 +274,11 @@ def test_markdown_math_blocks_parse():
 
 
 def test_json_expressions_read_back_to_the_derivation(tmp_path):
-    d = derive(_spec("concic3"))
+    d = derived("concic3")
     doc = json.loads(as_json(d))
     eqs = [e for st in doc["steps"] for e in st["equations"]]
-    derived = [e.rhs for st in d.steps for e in st.equations]
-    assert [read_expr(e["rhs"]["srepr"]) for e in eqs[: len(derived)]] == derived
+    rhs = [e.rhs for st in d.steps for e in st.equations]
+    assert [read_expr(e["rhs"]["srepr"]) for e in eqs[: len(rhs)]] == rhs
     A = sp.Matrix([[read_expr(c["srepr"]) for c in row] for row in doc["A"]])
     assert A == d.A
     assert doc["tally"]["N_var"] == 4 and doc["tally"]["ode_order"] == 6  # "a sixth order system" (ch. 5.2)
@@ -293,7 +295,7 @@ def test_python_format_is_the_generated_model(tmp_path):
     assert main(["equations", "concic2", "--format", "python", "-o", str(out)]) == 0
     ns: dict = {}
     exec(compile(out.read_text(), str(out), "exec"), ns)
-    gen = GeneratedModel(derive(_spec("concic2")))
+    gen = GeneratedModel(derived("concic2"))
     assert ns["PARAMS"] == gen.params
 
 

@@ -24,9 +24,11 @@ from agv_mj.equations.functions import thesis_limit  # noqa: E402
 from agv_mj.equations.thesis_frame import to_thesis  # noqa: E402
 from agv_mj.formats.options import ModelOptions  # noqa: E402
 from agv_mj.vehicle.load import load_spec  # noqa: E402
+from helpers import derived, shipped_vehicle  # noqa: E402
 
 MODELS = Path(__file__).parent.parent / "models"
 LUMPED = ModelOptions(unit_masses="lumped")
+pytestmark = pytest.mark.xdist_group("equations")  # with tests/test_equations.py: the derivations once per process
 pi = sp.pi
 
 
@@ -60,7 +62,7 @@ def forces_level(d, expr, *, odd=False):
 
 @pytest.fixture(scope="module")
 def c3():
-    return derive(load_spec(MODELS / "concic3.toml"), LUMPED)
+    return derived(shipped_vehicle("concic3", LUMPED))
 
 
 def c3_thesis_units(d):

@@ -16,7 +16,7 @@ from agv_mj.compare.case import load_case
 from agv_mj.errors import EngineError
 from agv_mj.formats.forces import BrushTyre, MagicFormulaTyre
 from agv_mj.formats.options import ModelOptions, MujocoOptions
-from agv_mj.formats.signals import Signal
+from agv_mj.formats.signals import Signal, Step
 from agv_mj.mujoco import plugin
 from agv_mj.mujoco.batch import simulate_batch as mujoco_batch
 from agv_mj.mujoco.build import add_wheel_law_plugin, build_spec
@@ -35,7 +35,7 @@ CASES = [
     # Type B columns steered from 0.1 s: cambered wheels (rim contact, the couple about n), contact loads
     ("four_ds_type_b", MujocoOptions(base="free", load="contact"), ModelOptions(type_b="exact")),
     ("four_ds_brush", MujocoOptions(), ModelOptions()),  # brush tyres on a low-mu floor: the side forces partly saturated
-    ("concic3_magic", MujocoOptions(), ModelOptions()),  # Magic Formula tyres, its steering steps at 0.5 s
+    ("concic3_magic", MujocoOptions(), ModelOptions()),  # Magic Formula tyres, steered
     # brush tyres with longitudinal slip, driven and then braked at 0.1 s until the wheels lock; contact loads
     ("four_ds_slip", MujocoOptions(base="free", load="contact", timestep_s=1e-4), ModelOptions()),  # a step for the brakes
     # the same with Magic Formula tyres under combined slip on a patched floor: the left wheels on a wet strip (mu 0.02), the
@@ -45,7 +45,25 @@ CASES = [
 ]
 
 
+EARLY_S = 0.1  # every case's input steps at or before 0.1 s: the runs below step well past them in a fraction of a second
+
+
+def _early(inputs):
+    """The inputs with every later step moved to EARLY_S (the shipped models steer at 0.5 or 1 s)."""
+
+    def moved(signals):
+        return {k: replace(s, time_s=EARLY_S) if isinstance(s, Step) and s.time_s > EARLY_S else s for k, s in signals.items()}
+
+    return replace(inputs, current_A=moved(inputs.current_A), steer_rad=moved(inputs.steer_rad), brake_Nm=moved(inputs.brake_Nm))
+
+
 def _spec(name):
+    """The case's vehicle with its input steps by EARLY_S (:func:`_early`)."""
+    spec = _case_spec(name)
+    return replace(spec, inputs=_early(spec.inputs))
+
+
+def _case_spec(name):
     """A shipped model, or the Type B case's vehicle with its front pair steered 0.3 rad from 0.1 s."""
     if name == "concic3_magic":
         spec = load_spec(MODELS / "concic3.toml")
@@ -56,12 +74,12 @@ def _spec(name):
     if name == "four_ds_abs":
         from agv_mj.formats.forces import Brake
 
-        spec = _spec("four_ds_slip")
+        spec = _case_spec("four_ds_slip")
         return replace(spec, units=tuple(replace(u, brake=Brake(abs_slip=0.05)) for u in spec.units))
     if name == "four_ds_split_mu":
         from agv_mj.formats.forces import Floor, FloorPatch
 
-        spec = _spec("four_ds_slip")
+        spec = _case_spec("four_ds_slip")
         tyres = {
             "front": MagicFormulaTyre(mu=0.1, slip_stiffness_N=5000.0, curvature_Ex=0.3),
             "rear": MagicFormulaTyre(mu=0.1, slip_stiffness_N=5000.0),
@@ -92,15 +110,21 @@ def _inputs(sim, spec, steps):
     return c.ctrl, c.ideal
 
 
+# Past every case's input steps and the regularisation's blend (v_eps); the braked cases stop by 0.21 s and then stand braked.
+PER_STEP_S = {"four_ds_slip": 0.25, "four_ds_split_mu": 0.25, "four_ds_abs": 0.25}
+
+
 @pytest.mark.parametrize("name,opts,model", CASES, ids=[c[0] for c in CASES])
 def test_plugin_equals_python_reference_at_every_step(name, opts, model):
     spec = _spec(name)
     sp = Simulator(prepare(spec, model), options=replace(opts, force_law="plugin"))
     sy = Simulator(prepare(spec, model), options=replace(opts, force_law="python"))
     dp, dy = sp.initial_data(), sy.initial_data()
-    ctrl, ideal = _inputs(sp, spec, 3000)
+    steps = int(round(PER_STEP_S.get(name, 0.4) / sp.model.opt.timestep))
+    ctrl, ideal = _inputs(sp, spec, steps)
+    speed = 0.0
     with sy.stepping():
-        for step in range(3000):
+        for step in range(steps):
             for sim, d in ((sp, dp), (sy, dy)):
                 d.ctrl[:] = ctrl[step]
                 sim.forks.set(sim.model, ideal[step])
@@ -108,6 +132,8 @@ def test_plugin_equals_python_reference_at_every_step(name, opts, model):
             assert np.array_equal(dp.qpos, dy.qpos) and np.array_equal(dp.qvel, dy.qvel), (
                 f"step {step}: max |plugin - python| = {np.max(np.abs(dp.qvel - dy.qvel)):.3g}"
             )
+            speed = max(speed, float(np.hypot(dp.qvel[0], dp.qvel[1])))
+    assert speed > model.v_eps_mps  # past the regularisation's blend: the law's working-speed branches ran too
     if opts.load == "contact":
         np.testing.assert_array_equal(dp.plugin_state, sy.law.F_z)
         assert abs(dp.plugin_state.sum() - spec.weight_N) < 0.05 * spec.weight_N
@@ -133,18 +159,20 @@ def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     the Python law)."""
     spec = _spec(name)
     sim = Simulator(prepare(spec, model), options=opts)
-    # Past every case's steering steps (0.1, 0.5 and 1.0 s): chunks end there and every 2000 steps; the braked cases (brakes and
-    # steering at 0.05 and 0.1 s, steps of 0.1 ms and less) over 0.5 s: 5000 steps or more, three chunks.
-    duration = 0.5 if name in ("four_ds_slip", "four_ds_split_mu", "four_ds_abs") else 1.1
+    # Past every case's input steps (by EARLY_S): chunks end there and every 2000 steps; the braked cases (steps of 0.1 ms and
+    # less) over 0.5 s: 5000 steps or more, three chunks and more.
+    duration = 0.5 if name in ("four_ds_slip", "four_ds_split_mu", "four_ds_abs") else 0.3
     fast = sim.run(spec.inputs, duration)
     ref = sim.run(spec.inputs, duration, reference=True)
     chunks = _rollout_run(sim, spec.inputs, duration)
-    twins = [ref, chunks]
-    if name in WHOLE_RUN_PYTHON_LAW:
-        twins.append(Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, duration))
     for col in ref.names:
-        for twin in twins:
+        for twin in (ref, chunks):
             assert np.array_equal(fast[col], twin[col]), col
+    if name in WHOLE_RUN_PYTHON_LAW:  # to the braked case's stop (0.21 s)
+        fast = sim.run(spec.inputs, PER_STEP_S.get(name, duration))
+        law = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, PER_STEP_S.get(name, duration))
+        for col in ref.names:
+            assert np.array_equal(fast[col], law[col]), col
 
 
 def test_the_c_loop_is_the_rollout_chunks_when_the_steering_moves_every_step():
@@ -165,6 +193,51 @@ def test_the_c_loop_is_the_rollout_chunks_when_the_steering_moves_every_step():
             run()
         times.append(float(re.search(r"before t = ([0-9.e+-]+) s", str(err.value)).group(1)))
     assert 0 < times[0] <= times[1]
+
+
+def _mujoco_clock():
+    """MuJoCo's global ``mjcb_time`` (the profiler timers' clock) as a pointer value, read from libmujoco."""
+    import ctypes
+    import os
+
+    lib = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}"))
+    return ctypes.c_void_p.in_dll(lib, "mjcb_time")
+
+
+def test_the_c_loops_step_without_mujocos_timers_and_put_its_clock_back():
+    """The bindings' clock makes every timed stage of a step read the time; the C loops (and Simulator.advance) clear it while they
+    step (the timers count the steps and add no duration) and put it back after, also when runs on several threads overlap
+    (native/quiet_timers.c)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from agv_mj.control.reference import load_path, reference_of
+    from agv_mj.control.run import track
+
+    clock = _mujoco_clock()
+    before = clock.value
+    assert before  # the Python bindings' clock: what there is to turn off
+    spec = load_spec(MODELS / "four_ds.toml")
+    sim = Simulator(prepare(spec), options=MujocoOptions())
+    d = sim.initial_data()
+    dt = sim.model.opt.timestep
+    sampling = Sampling(dt=dt, n_out=10, per_out=20)
+    with captured_warnings():
+        run_compiled(sim.model, d, sim.controls(spec.inputs, np.arange(sampling.steps + 1) * dt), sampling, sim.readout, sim.forks)
+    timer = d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
+    assert timer.number == sampling.steps and timer.duration == 0.0
+    assert clock.value == before
+    mujoco.mj_step(sim.model, d)
+    timed = d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].duration
+    assert timed > 0.0  # timed again outside the loop
+    sim.advance(d, 50, 1.0)  # the Python loops' stretch of steps (the tracker's twin, the Gymnasium environment)
+    assert d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].number == sampling.steps + 51
+    assert d.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].duration == timed and clock.value == before
+    sims = [Simulator(prepare(spec), options=MujocoOptions()) for _ in range(4)]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        list(pool.map(lambda s: s.run(spec.inputs, 0.5), sims))
+    assert clock.value == before
+    track(spec, reference_of(load_path(MODELS.parent / "paths" / "straight.toml"), 0.5), "mujoco", loop="compiled")
+    assert clock.value == before
 
 
 def _run(sim, spec, steps=1500):

@@ -151,10 +151,10 @@ def test_exact_reading_numpy_and_compiled_agree():
     from agv_mj.formats.signals import Schedule, Signal
 
     v = _vehicle_b(ModelOptions(type_b="exact"))
-    sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": Signal.step(0.4, time_s=0.1)})
-    a = simulate(v, sched, duration_s=0.25, options=AnalyticOptions(engine="numpy"))  # 0.15 s past the step
-    b = simulate(v, sched, duration_s=0.25)
-    planar = simulate(_vehicle_b(ModelOptions()), sched, duration_s=0.25)
+    sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": Signal.step(0.4, time_s=0.05)})
+    a = simulate(v, sched, duration_s=0.15, options=AnalyticOptions(engine="numpy"))  # 0.1 s past the step
+    b = simulate(v, sched, duration_s=0.15)
+    planar = simulate(_vehicle_b(ModelOptions()), sched, duration_s=0.15)
     for col in a.names:
         scale = max(float(np.max(np.abs(a[col]))), 1e-300)
         assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col
@@ -221,10 +221,10 @@ def test_a_ramped_column_numpy_and_compiled_agree():
     from agv_mj.formats.signals import Schedule, Signal
 
     v = _vehicle_b(ModelOptions(type_b="exact"))
-    for steer in (Signal.ramp(0.5, start_s=0.03, end_s=0.18), Signal.sine(0.4, 2.0, start_s=0.03)):
+    for steer in (Signal.ramp(0.5, start_s=0.02, end_s=0.09), Signal.sine(0.4, 2.0, start_s=0.02)):
         sched = Schedule(current_A={"l": Signal.constant(2.0), "r": Signal.constant(1.5)}, steer_rad={"f": steer})
-        a = simulate(v, sched, duration_s=0.22, options=AnalyticOptions(engine="numpy"))
-        b = simulate(v, sched, duration_s=0.22)
+        a = simulate(v, sched, duration_s=0.12, options=AnalyticOptions(engine="numpy"))
+        b = simulate(v, sched, duration_s=0.12)
         for col in a.names:
             scale = max(float(np.max(np.abs(a[col]))), 1e-300)
             assert np.max(np.abs(a[col] - b[col])) <= 1e-11 * scale, col

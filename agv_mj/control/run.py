@@ -16,7 +16,7 @@ from agv_mj.analytic import point
 from agv_mj.analytic.model import ITH
 from agv_mj.analytic.run import model_of
 from agv_mj.control import native
-from agv_mj.control.reference import Reference
+from agv_mj.control.reference import Reference, SpeedPlan
 from agv_mj.control.tracker import Gains, Tracker, wrap
 from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.errors import EngineError
@@ -70,12 +70,13 @@ def compare_runs(runs: dict) -> dict:
     }
 
 
-def check_length(reference: Reference, T: float) -> None:
-    """Refuse a run of more than :data:`MAX_TICKS` control periods of ``T`` (before anything is built)."""
-    k_end = int(round((reference.duration_s + SETTLE_S) / T))
+def check_length(timed: Reference | SpeedPlan, T: float) -> None:
+    """Refuse a run of more than :data:`MAX_TICKS` control periods of ``T`` (before anything is built): ``timed`` is the reference
+    or, before its path is tabulated, its speed plan."""
+    k_end = int(round((timed.duration_s + SETTLE_S) / T))
     if k_end > MAX_TICKS:
         raise EngineError(
-            f"the path takes {reference.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
+            f"the path takes {timed.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
             "raise the speed or the acceleration, or shorten the path"
         )
 

@@ -12,6 +12,7 @@ the same trace bit for bit.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes as C
 
 import mujoco
@@ -53,8 +54,26 @@ def library():
         L = C.CDLL(str(path))
         L.agv_run_mujoco.argtypes = [C.c_void_p, C.c_void_p, C.POINTER(_OpenLoop), C.c_int, C.c_int]
         L.agv_run_mujoco.restype = C.c_int
+        L.agv_timers_off.argtypes = L.agv_timers_on.argtypes = []
+        L.agv_timers_off.restype = L.agv_timers_on.restype = None
         _lib = L
     return _lib
+
+
+@contextlib.contextmanager
+def quiet_timers():
+    """MuJoCo's profiler timers off for the steps inside (``native/quiet_timers.c``: the bindings' clock read at every stage of
+    every step, a fifth of a small vehicle's step; nothing agv-mj computes reads ``MjData.timer``); nothing where the library is
+    not built."""
+    L = library()
+    if L is None:
+        yield
+        return
+    L.agv_timers_off()
+    try:
+        yield
+    finally:
+        L.agv_timers_on()
 
 
 def step_run(L, m: mujoco.MjModel, d: mujoco.MjData, ctrl, ideal, forks, per_out: int, sens: np.ndarray, warnings, progress=None):

@@ -22,6 +22,7 @@ from agv_mj.formats.trace import Trace
 from agv_mj.formats.validate import revalidate
 from agv_mj.mujoco.build import LAW_INSTANCE, axis_angle_quat, build_spec, check_wheels_touch, resolved, voltage_drive
 from agv_mj.mujoco.law import LawConstants, WheelIds, WheelLaw, installed
+from agv_mj.mujoco.native_run import quiet_timers
 from agv_mj.mujoco.readout import Readout
 from agv_mj.mujoco.runner import Controls, Sampling, captured_warnings, check_warnings, run_compiled, run_reference
 from agv_mj.mujoco.sensors import HOME
@@ -76,6 +77,8 @@ class Simulator:
             voltage_drive(mspec, vspec, voltage_units)
         self.model = m = mspec.compile()
         check_wheels_touch(m, vspec)
+        if options.base != "free":  # no geom pair of the planar scene can touch (build: conaffinity): skip collision detection
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.spec = vspec
         arr = vehicle.arrays
         ids = WheelIds.of(vehicle, m)
@@ -184,7 +187,7 @@ class Simulator:
 
     def advance(self, d: mujoco.MjData, nstep: int, t_end: float) -> None:
         """``nstep`` steps under the held controls; MuJoCo's warnings stop it with an error naming ``t_end``."""
-        with captured_warnings(), self.stepping():
+        with captured_warnings(), self.stepping(), quiet_timers():
             if self.law is None:
                 mujoco.mj_step(self.model, d, nstep=nstep)
             else:

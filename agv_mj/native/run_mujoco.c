@@ -11,6 +11,8 @@
 #include <math.h>
 #include <mujoco/mujoco.h>
 
+#include "quiet_timers.h"
+
 #define EXPORT __attribute__((visibility("default")))
 
 typedef struct {
@@ -26,11 +28,14 @@ typedef struct {
 } agv_open_loop;
 
 // Steps k0 .. k1 - 1. Returns k1, or k + 1 when step k raised one of the stopping warnings. The sensors are computed only in
-// the output steps (mjDSBL_SENSOR in the others: they feed nothing back, so the states are the same bit for bit).
+// the output steps (mjDSBL_SENSOR in the others: they feed nothing back, so the states are the same bit for bit); MuJoCo's
+// profiler timers are off (quiet_timers.c).
 EXPORT int agv_run_mujoco(mjModel* m, mjData* d, const agv_open_loop* r, int k0, int k1) {
   const int nstate = mj_stateSize(m, mjSTATE_FULLPHYSICS), ns = m->nsensordata, flags = m->opt.disableflags;
+  int done = k1;
   for (int i = 0; i < mjNWARNING; i++) d->warning[i].number = 0;
-  for (int k = k0; k < k1; k++) {
+  agv_timers_off();
+  for (int k = k0; k < k1 && done == k1; k++) {
     for (int f = 0; f < r->nforks; f++) {  // build.py's axis_angle_quat, the same operations
       const double h = 0.5 * r->ideal[(size_t)k * r->nforks + f], s = sin(h);
       const double* ax = r->fork_axis + 3 * f;
@@ -45,7 +50,8 @@ EXPORT int agv_run_mujoco(mjModel* m, mjData* d, const agv_open_loop* r, int k0,
     m->opt.disableflags = flags;
     if (out) mju_copy(r->sens + (size_t)(k / r->per_out) * ns, d->sensordata, ns);
     for (int j = 0; j < r->nwarn; j++)
-      if (d->warning[r->warn[j]].number) return k + 1;
+      if (d->warning[r->warn[j]].number) done = k + 1;
   }
-  return k1;
+  agv_timers_on();
+  return done;
 }

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "control.h"
+#include "quiet_timers.h"
 #include "state_index.h"
 
 #define EXPORT __attribute__((visibility("default")))
@@ -55,8 +56,8 @@ static void measure(const mjModel* mm, mjData* d, const agv_model* m, const agv_
   }
 }
 
-EXPORT int agv_track_mujoco(mjModel* mm, mjData* d, const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_mj_io* io,
-                            agv_track_out* out) {
+static int track(mjModel* mm, mjData* d, const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_mj_io* io,
+                 agv_track_out* out) {
   const int n = m->n, ns = AGV_NBODY + 2 * m->nsw;
   if (n != c->n || n > AGV_MAX_UNITS || c->n_out > 4 || c->ndrv > n || m->nspin) return AGV_BAD_MODEL;  // the tracker: wheels that roll
   agv_tracker_state st;
@@ -114,4 +115,13 @@ EXPORT int agv_track_mujoco(mjModel* mm, mjData* d, const agv_model* m, const ag
     }
   }
   return AGV_OK;
+}
+
+// The closed loop with MuJoCo's profiler timers off (quiet_timers.c).
+EXPORT int agv_track_mujoco(mjModel* mm, mjData* d, const agv_model* m, const agv_tracker* c, const agv_track_ref* r, const agv_mj_io* io,
+                            agv_track_out* out) {
+  agv_timers_off();
+  const int rc = track(mm, d, m, c, r, io, out);
+  agv_timers_on();
+  return rc;
 }
