@@ -186,7 +186,11 @@ def shipped_vehicle(name: str, model=None):
 @functools.cache
 def derived(vehicle):
     """``derive(vehicle)`` once per process (a shipped model's name, or a prepared vehicle by identity): sympy's derivations are
-    the suite's slowest pure-Python work, and several tests read the same one."""
+    the suite's slowest pure-Python work, and several tests read the same one (these tests share a worker: xdist_group
+    "equations")."""
     from agv_mj.equations.derive import derive
+    from agv_mj.equations.docs import shipped_derivations
 
-    return derive(shipped_vehicle(vehicle) if isinstance(vehicle, str) else vehicle)
+    if isinstance(vehicle, str):  # the shipped vehicles' derivations of docs/equations.md's tables (tests/test_docs.py)
+        return dict(shipped_derivations())[vehicle]
+    return derive(vehicle)

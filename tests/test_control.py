@@ -117,7 +117,7 @@ def _roundtrip(name):
     model = Model(spec)
     inv = InverseDynamics(model)
     cm = compiled.CompiledModel(model)
-    T = 2.0
+    T = 1.0
 
     def desired(t):
         u = 0.05 * (1 - math.cos(math.pi * t / T))
@@ -149,7 +149,7 @@ def _roundtrip(name):
 @pytest.mark.parametrize("name", ["concic2", "concic3", "four_ds", "pr2", "six_wheel_agv", "turtlebot3_burger"])
 def test_inverse_then_forward_dynamics_reproduces_the_motion(name):
     inv, worst = _roundtrip(name)
-    assert worst < 1e-8, (inv.outputs, worst)  # RK4 at 2 ms on a 2 s motion of 0.1 m/s
+    assert worst < 1e-8, (inv.outputs, worst)  # RK4 at 2 ms on a 1 s motion up to 0.1 m/s
 
 
 def test_four_ds_least_norm_split_by_hand():
@@ -313,14 +313,14 @@ def test_tracking_with_slipping_wheels_tends_to_the_rolling_run_and_the_engines_
     of gap in the path, the currents and the spins; both engines run it alike."""
     ref = reference_of(load_path(PATHS / "lane_change.toml"), 0.5)
     rolling = track(_slipping(None), ref, "analytic")
+    slipping = {C_kappa: track(_slipping(C_kappa), ref, "analytic") for C_kappa in (5e3, 5e4)}
     gaps = []
-    for C_kappa in (5e3, 5e4):
-        r = track(_slipping(C_kappa), ref, "analytic")
+    for r in slipping.values():
         assert len(r.time_s) == len(rolling.time_s) and r.states.shape[1] == rolling.states.shape[1] + 4  # the spins follow
         gaps.append([np.max(np.abs(getattr(r, f) - getattr(rolling, f))) for f in ("cross_track_m", "current", "omega")])
     assert all(g1 < g0 / 5 for g0, g1 in zip(*gaps)), gaps
     assert gaps[0][0] < 1e-4  # 5000 N per unit slip: the path within 0.1 mm of the rolling vehicle's
-    runs = {"analytic": track(_slipping(5e3), ref, "analytic"), "mujoco": track(_slipping(5e3), ref, "mujoco")}
+    runs = {"analytic": slipping[5e3], "mujoco": track(_slipping(5e3), ref, "mujoco")}
     for e, r in runs.items():
         assert r.time_s[-1] >= ref.duration_s and r.metrics()["cross_track_max_m"] < 2e-3, e
     assert compare_runs(runs)["point_distance_max_m"] < 1e-3

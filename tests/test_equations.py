@@ -110,7 +110,7 @@ def _rel(a, b):
 @pytest.mark.parametrize("name,vehicle_", SCENARIOS, ids=[s[0] for s in SCENARIOS])
 def test_generated_rhs_equals_the_numpy_reference_and_the_compiled_engine(name, vehicle_):
     model = Model(vehicle_)
-    gen = GeneratedModel(derived(vehicle_))
+    gen = GeneratedModel(derived(name if name in SHIPPED else vehicle_))  # (a shipped one: as docs/equations.md derives it)
     q, steer, current = _states(model, np.random.default_rng(7))
     ref = model.rhs(q, steer, current)
     got = gen.rhs(q, steer, current)
@@ -122,8 +122,7 @@ def test_generated_rhs_equals_the_numpy_reference_and_the_compiled_engine(name, 
 
 def test_generated_rhs_with_voltage_driven_motors():
     """CONCIC-2 (k_e given): one motor on a voltage, the other on its current (NaN voltage), as the engines take them."""
-    v = shipped_vehicle("concic2")
-    model, gen = Model(v), GeneratedModel(derived(v))
+    model, gen = Model(shipped_vehicle("concic2")), GeneratedModel(derived("concic2"))
     q, steer, current = _states(model, np.random.default_rng(3))
     volt = np.full(current.shape, np.nan)
     volt[:, 0] = np.random.default_rng(4).uniform(-24, 24, q.shape[0])
@@ -134,8 +133,7 @@ def test_generated_rhs_with_voltage_driven_motors():
 
 def test_a_wrong_parameter_is_seen():
     """The twin test can fail: one unit's cornering stiffness off by 1 % is far beyond 1e-12."""
-    v = shipped_vehicle("concic3")
-    model, gen = Model(v), GeneratedModel(derived(v))
+    model, gen = Model(shipped_vehicle("concic3")), GeneratedModel(derived("concic3"))
     q, steer, current = _states(model, np.random.default_rng(1))
     gen.params["C_alpha_1"] *= 1.01
     assert _rel(gen.rhs(q, steer, current), model.rhs(q, steer, current)) > 1e-6
@@ -158,7 +156,7 @@ def test_a_whole_run_of_the_generated_model_equals_the_engine(name):
     from agv_mj.formats.signals import Schedule, Signal
 
     v = shipped_vehicle(name)
-    model, gen = Model(v), GeneratedModel(derived(v))
+    model, gen = Model(v), GeneratedModel(derived(name))
     cur = {u.name: Signal.constant(3.0 if i % 2 else 2.0) for i, u in enumerate(v.spec.units) if u.driven}
     st = {u.name: Signal.constant(0.05 * (1 if i else -1)) for i, u in enumerate(v.spec.units) if u.steered}
     sched = Schedule(current_A=cur, steer_rad=st)

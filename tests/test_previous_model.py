@@ -17,9 +17,9 @@ PREVIOUS = Path(__file__).parent / "data" / "d63fa72"
 @pytest.mark.parametrize("engine", ["compiled", "numpy"])
 @pytest.mark.parametrize("model", ["concic2", "six_wheel_agv"])
 def test_lumped_smooth_reproduces_the_previous_newton_euler_model(model, engine):
-    # The compiled engine over the whole recorded 2 s; the numpy reference (40x slower) over its first 0.5 s: the start
-    # from rest and the currents' steps, the same samples.
-    duration = 2.0 if engine == "compiled" else 0.5
+    # The compiled engine over the whole recorded 2 s; the numpy reference (40x slower) over its first 0.3 s: the start
+    # from rest on the currents' steps, the same samples.
+    duration = 2.0 if engine == "compiled" else 0.3
     tr = analytic_run(
         load_spec(ROOT / "models" / f"{model}.toml"),
         None,

@@ -18,7 +18,9 @@ def errata() -> str:
 
 
 @cache
-def _derivations():
+def shipped_derivations() -> tuple:
+    """``(stem, derivation)`` of every shipped vehicle as shipped, derived once per process (the tables below; the tests read them
+    too)."""
     from agv_mj.equations.derive import derive
     from agv_mj.vehicle.load import load_spec
 
@@ -31,7 +33,7 @@ def tallies() -> str:
         "| vehicle | n | n_d, n_s, n_ds, n_c | N_var | DOF | N_R | ODE order | state | free accelerations |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for stem, d in _derivations():
+    for stem, d in shipped_derivations():
         t = d.tally
         rows.append(
             f"| `{stem}` | {t['n']} | {t['n_d']}, {t['n_s']}, {t['n_ds']}, {t['n_c']} | {t['N_var']} | {t['dof']} | {t['N_R']} | "
@@ -45,7 +47,7 @@ def totals() -> str:
     from agv_mj.equations.render import numeric, tex
 
     out = []
-    for stem, d in _derivations():
+    for stem, d in shipped_derivations():
         out += [f"**`{stem}`** ({d.name})", ""]
         for name in ("Sum_X", "Sum_Y", "Sum_N"):
             s = d.sym.by_name(name)
