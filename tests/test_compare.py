@@ -195,19 +195,18 @@ def test_check_larger():
 
 
 def test_pytest_plugin_collects_user_cases(tmp_path):
-    small_case(tmp_path)
-    (tmp_path / "not_a_case.toml").write_text('name = "x"\n')
+    """One pytest run (a subprocess) over a passing case, a failing one and a TOML file that is no case."""
+    good, bad = tmp_path / "good", tmp_path / "bad"
+    good.mkdir(), bad.mkdir()
+    small_case(good)
+    small_case(bad, tol="max_abs = 1e-12")
+    (good / "not_a_case.toml").write_text('name = "x"\n')
     r = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path
     )
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "1 passed" in r.stdout
-    small_case(tmp_path, tol="max_abs = 1e-12")
-    r = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path
-    )
-    assert r.returncode == 1
-    assert "u_mps: max error" in r.stdout
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "1 failed, 1 passed" in r.stdout and "u_mps: max error" in r.stdout
+    assert "bad/small.toml" in r.stdout and "good/small.toml" not in r.stdout.split("short test summary")[-1]
 
 
 def test_convergence_error_shrinks_with_the_step(tmp_path):

@@ -254,6 +254,15 @@ def test_an_interrupt_at_any_moment_of_the_start_is_one_line(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+def _status_field(status: Path, name: str) -> str:
+    """A field of /proc/<pid>/status ("0" while the process is not there yet)."""
+    try:
+        lines = status.read_text().splitlines()
+    except OSError:
+        return "0"
+    return next((ln.split()[1] for ln in lines if ln.startswith(name + ":")), "0")
+
+
 def test_sigterm_is_handled_like_an_interrupt(tmp_path):
     out = tmp_path / "t.npz"
     p = subprocess.Popen(
@@ -261,7 +270,11 @@ def test_sigterm_is_handled_like_an_interrupt(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(2.0)
+    status = Path(f"/proc/{p.pid}/status")
+    deadline = time.monotonic() + 30.0  # until the CLI catches SIGTERM (its handler is in), then into the run
+    while time.monotonic() < deadline and not int(_status_field(status, "SigCgt"), 16) & (1 << (signal.SIGTERM - 1)):
+        time.sleep(0.02)
+    time.sleep(0.5)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130 and "Traceback" not in err
