@@ -41,7 +41,8 @@ target_compile_options(agv_mj_analytic PRIVATE -O2 -Wall -Wextra -ffp-contract=o
 # The loops on MuJoCo's data in C: the closed loop (agv_mj/native/track_mujoco.c,
 # the same model and controller sources; loaded with ctypes by
 # agv_mj/control/native.py) and the open loop (agv_mj/native/run_mujoco.c,
-# agv_mj/mujoco/native_run.py). Only agv_track_mujoco and agv_run_mujoco are exported.
+# agv_mj/mujoco/native_run.py), both with MuJoCo's profiler timers off (quiet_timers.c). Only
+# agv_track_mujoco, agv_run_mujoco and agv_timers_off / agv_timers_on are exported.
 add_library(agv_mj_track SHARED agv_mj/native/analytic.c agv_mj/native/control.c agv_mj/native/track_mujoco.c agv_mj/native/run_mujoco.c
   agv_mj/native/quiet_timers.c)
 target_include_directories(agv_mj_track PRIVATE "${MUJOCO_DIR}/include")
