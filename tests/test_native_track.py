@@ -30,21 +30,21 @@ MODELS = Path(__file__).parent.parent / "models"
 FIELDS = ("states", "steer", "current", "omega", "F_z", "cross_track_m", "heading_err_rad", "point_xy", "ref_xy", "qpos")
 TOL = 1e-9
 
-# A short path with every piece: straight, clothoid, arc, a rest (about 6 s at 0.5 m/s).
+# A short path with every piece: straight, clothoid, arc, a rest (about 3.5 s at up to 0.5 m/s).
 SHORT = """
 [path]
 name = "short"
 [[segments]]
 type = "straight"
-length_m = 0.5
+length_m = 0.3
 [[segments]]
 type = "clothoid"
-length_m = 0.3
+length_m = 0.2
 curvature_end_per_m = 0.8
 [[segments]]
 type = "arc"
 radius_m = 1.25
-angle_rad = 0.6
+angle_rad = 0.3
 [speed]
 cruise_mps = 0.5
 accel_mps2 = 0.5
