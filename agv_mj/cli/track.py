@@ -39,8 +39,8 @@ def run(args) -> int:
     from agv_mj.api import prepare
     from agv_mj.control.linear import closed_loop_eigenvalues
     from agv_mj.control.mission import mission_figures
-    from agv_mj.control.reference import Reference, SpeedPlan, load_path, track_of
-    from agv_mj.control.run import check_length, compare_runs, controller_vehicle, track
+    from agv_mj.control.reference import load_path, reference_of
+    from agv_mj.control.run import compare_runs, controller_vehicle, track
     from agv_mj.control.tracker import Gains
 
     vehicle = prepare(args.file)
@@ -51,9 +51,7 @@ def run(args) -> int:
     if note:
         print(note, file=sys.stderr)
     path = load_path(args.path)
-    plan = SpeedPlan(path, args.speed)
-    check_length(plan, 1.0 / Gains().rate_hz)  # an endless run is refused before the path is tabulated
-    ref = Reference(track_of(path), plan)
+    ref = reference_of(path, args.speed, period_s=1.0 / Gains().rate_hz)  # an endless run refused before the path is tabulated
     engines = NAMES if args.engine == "both" else (args.engine,)
     lam = closed_loop_eigenvalues(model_of(controller_vehicle(vehicle)), ref.plan.cruise_mps)
     print(f"{spec.name} on {path.path.name} at {ref.plan.cruise_mps:g} m/s ({path.length_m:.3g} m, {ref.duration_s:.4g} s)")

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agv_mj.errors import EngineError
 from agv_mj.formats.path import Arc, PathFile, Straight
 
 DS_M = 1e-3
@@ -195,8 +196,28 @@ class Reference:
         return {"s": s, "x": x, "y": y, "heading": h, "speed": v, "accel": a, "yaw_rate": v * k, "yaw_accel": a * k + v * v * dk}
 
 
-def reference_of(path: PathFile, cruise_mps: float | None = None) -> Reference:
-    return Reference(track_of(path), SpeedPlan(path, cruise_mps))
+SETTLE_S = 2.0  # a tracked run goes on this long after the reference comes to rest
+MAX_TICKS = 1_000_000  # control periods of one run (10^4 s at 100 Hz): its arrays and its minutes stay bounded
+
+
+def check_length(timed: Reference | SpeedPlan, T: float) -> None:
+    """Refuse a run of more than :data:`MAX_TICKS` control periods of ``T``: ``timed`` is the reference or, before its path is
+    tabulated, its speed plan."""
+    k_end = int(round((timed.duration_s + SETTLE_S) / T))
+    if k_end > MAX_TICKS:
+        raise EngineError(
+            f"the path takes {timed.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
+            "raise the speed or the acceleration, or shorten the path"
+        )
+
+
+def reference_of(path: PathFile, cruise_mps: float | None = None, *, period_s: float | None = None) -> Reference:
+    """The reference of ``path`` at ``cruise_mps`` (None: the path's own); with the control period ``period_s``, an endless run is
+    refused (:func:`check_length`) before the path is tabulated."""
+    plan = SpeedPlan(path, cruise_mps)
+    if period_s is not None:
+        check_length(plan, period_s)
+    return Reference(track_of(path), plan)
 
 
 def load_path(file) -> PathFile:

@@ -16,7 +16,7 @@ from agv_mj.analytic import point
 from agv_mj.analytic.model import ITH
 from agv_mj.analytic.run import model_of
 from agv_mj.control import native
-from agv_mj.control.reference import Reference, SpeedPlan
+from agv_mj.control.reference import SETTLE_S, Reference, check_length
 from agv_mj.control.tracker import Gains, Tracker, wrap
 from agv_mj.engines.analytic import AnalyticPlant
 from agv_mj.errors import EngineError
@@ -24,10 +24,8 @@ from agv_mj.formats.forces import Brake, has_slip
 from agv_mj.formats.options import AnalyticOptions, ModelOptions, MujocoOptions
 from agv_mj.vehicle.prepared import prepare
 
-SETTLE_S = 2.0  # the run goes on this long after the reference comes to rest
 WINDOW_M = 0.5  # the nearest point of the path is looked for this far along it from the last one
 LOOPS = ("compiled", "python")
-MAX_TICKS = 1_000_000  # control periods of one run (10^4 s at 100 Hz): its arrays and its minutes stay bounded
 
 
 @dataclass(kw_only=True)
@@ -68,17 +66,6 @@ def compare_runs(runs: dict) -> dict:
         "cross_track_rms_difference_m": abs(a.metrics()["cross_track_rms_m"] - m.metrics()["cross_track_rms_m"]),
         "point_distance_max_m": float(np.max(np.hypot(*(a.point_xy[:k] - m.point_xy[:k]).T))),
     }
-
-
-def check_length(timed: Reference | SpeedPlan, T: float) -> None:
-    """Refuse a run of more than :data:`MAX_TICKS` control periods of ``T`` (before anything is built): ``timed`` is the reference
-    or, before its path is tabulated, its speed plan."""
-    k_end = int(round((timed.duration_s + SETTLE_S) / T))
-    if k_end > MAX_TICKS:
-        raise EngineError(
-            f"the path takes {timed.duration_s:.4g} s at this speed profile: {k_end:.3g} control periods, at most {MAX_TICKS:g}; "
-            "raise the speed or the acceleration, or shorten the path"
-        )
 
 
 def controller_vehicle(vehicle):

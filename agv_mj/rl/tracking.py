@@ -34,8 +34,8 @@ from gymnasium import spaces
 from agv_mj import engines
 from agv_mj.analytic.model import IR, IU, IV, NBODY
 from agv_mj.analytic.run import model_of
-from agv_mj.control.reference import load_path, reference_of
-from agv_mj.control.run import SETTLE_S, controller_vehicle
+from agv_mj.control.reference import SETTLE_S, load_path, reference_of
+from agv_mj.control.run import controller_vehicle
 from agv_mj.control.tracker import Gains, Tracker
 from agv_mj.formats.shipped import resolve
 from agv_mj.vehicle.load import load_spec

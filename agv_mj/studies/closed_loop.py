@@ -15,6 +15,7 @@ import math
 from agv_mj.control.mission import mission_figures
 from agv_mj.control.reference import reference_of
 from agv_mj.control.run import compare_runs, track
+from agv_mj.control.tracker import Gains
 from agv_mj.errors import EngineError, SpecError
 
 TRACK_METRICS = (
@@ -52,7 +53,7 @@ def run_track_task(design, start: int, stop: int, engines) -> list[dict]:
         runs, results, status = {}, {}, "ok"
         try:
             spec, opts = design.build(var)
-            reference = reference_of(design.track_path, design.speed_of(var))
+            reference = reference_of(design.track_path, design.speed_of(var), period_s=1.0 / Gains().rate_hz)  # track's gains
             for e in engines:
                 runs[e] = run = track(spec, reference, e, model=opts["model"], analytic=opts["analytic"], mujoco=opts["mujoco"])
                 results[e] = _metrics(run, spec)
