@@ -168,9 +168,10 @@ def test_compiled_run_equals_the_per_step_reference(name, opts, model):
     for col in ref.names:
         for twin in (ref, chunks):
             assert np.array_equal(fast[col], twin[col]), col
-    if name in WHOLE_RUN_PYTHON_LAW:  # to the braked case's stop (0.21 s)
-        fast = sim.run(spec.inputs, PER_STEP_S.get(name, duration))
-        law = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, PER_STEP_S.get(name, duration))
+    if name in WHOLE_RUN_PYTHON_LAW:  # a braked case to its stop (0.21 s), not over the whole 0.5 s
+        short = PER_STEP_S.get(name, duration)
+        fast = fast if short == duration else sim.run(spec.inputs, short)
+        law = Simulator(prepare(spec, model), options=replace(opts, force_law="python")).run(spec.inputs, short)
         for col in ref.names:
             assert np.array_equal(fast[col], law[col]), col
 
