@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import functools
 import os
 import signal
 import sys
@@ -46,7 +47,10 @@ class Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"error: command line: {message} (see {self.prog} --help)\n")
 
 
+@functools.cache
 def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser, built once per process (argparse keeps no state between ``parse_args`` calls; building
+    its 14 commands' flags is most of what an in-process ``main`` costs)."""
     import importlib
 
     from agv_mj.version import __version__

@@ -32,6 +32,7 @@ import collections.abc
 import dataclasses
 import types
 import typing
+import weakref
 from dataclasses import MISSING, dataclass, field
 from typing import Annotated, Any, Literal, Mapping, get_args, get_origin
 
@@ -105,15 +106,23 @@ def is_declared(tp) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
 
 
-def file_fields(cls) -> list[tuple[str, dataclasses.Field, Decl, Any]]:
-    """``(file key, field, Decl, resolved type)`` of the declared fields of ``cls`` (internal ones left out)."""
-    hints = typing.get_type_hints(cls, include_extras=True)
-    out = []
-    for f in dataclasses.fields(cls):
-        d = f.metadata.get("decl")
-        if d is None or d.internal:
-            continue
-        out.append((d.key or f.name, f, d, hints[f.name]))
+_FIELDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def file_fields(cls) -> tuple[tuple[str, dataclasses.Field, Decl, Any], ...]:
+    """``(file key, field, Decl, resolved type)`` of the declared fields of ``cls`` (internal ones left out).
+
+    Resolved once per class: a frozen declaration does not change, and resolving its string annotations
+    (``typing.get_type_hints``) is most of what validating a small table costs."""
+    out = _FIELDS.get(cls)
+    if out is None:
+        hints = typing.get_type_hints(cls, include_extras=True)
+        out = tuple(
+            (d.key or f.name, f, d, hints[f.name])
+            for f in dataclasses.fields(cls)
+            if (d := f.metadata.get("decl")) is not None and not d.internal
+        )
+        _FIELDS[cls] = out
     return out
 
 
