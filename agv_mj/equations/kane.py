@@ -4,8 +4,9 @@ A mixin of :class:`agv_mj.equations.derive._Deriver`: for each body of the
 mass layout the velocity is written from the body's position, differentiated
 in time (unit angles that are states move; ideal steering angles are held,
 the thesis's quasi-static reading), and ``F*_k = -sum m a . dV/dw_k - sum I
-Omega' dOmega/dw_k``; ``A = -dF*/dw'`` and ``D = F*`` at ``w' = 0``. The
-sprung mass's roll terms are the thesis's eq. 4.27 in ISO 8855.
+Omega' dOmega/dw_k``; ``A = -dF*/dw'`` (each body's share read off its
+partial velocities, :meth:`KaneInertia.inertia`) and ``D = F*`` at ``w' = 0``.
+The sprung mass's roll terms are the thesis's eq. 4.27 in ISO 8855.
 """
 
 from __future__ import annotations
@@ -23,25 +24,36 @@ class KaneInertia:
         return out
 
     def inertia(self) -> tuple[sp.Matrix, sp.Matrix]:
-        """Kane's generalised inertia forces ``F* = -(A w' - D)`` of the vehicle's bodies, from their positions."""
+        """Kane's generalised inertia forces ``F* = -(A w' - D)`` of the vehicle's bodies, from their positions.
+
+        Each body's acceleration is linear in ``w'``: its ``w'_c`` part is ``dV/dw_c w'_c`` (:meth:`_ddt`). So each body's
+        share of ``A = -dF*/dw'`` is read off its partial velocities, ``A_kc += m dV/dw_k . dV/dw_c`` (a rotor: ``I dOmega/dw_k
+        dOmega/dw_c``), and of ``D = F*(w' = 0)`` from its acceleration at ``w' = 0``: the same polynomials as differentiating
+        the assembled sum (identical expressions once expanded), without differentiating the whole sum k^2 times."""
         a, S = self.arr, self.S
         ws, k = self.speeds, len(self.speeds)
         subs_v = {self.v: self.vv, self.p: self.pp}
-        Fstar = [sp.Integer(0)] * k
+        zero = {x: 0 for x in self.accels}
+        A_terms = [[[] for _ in range(k)] for _ in range(k)]
+        D_terms = [[] for _ in range(k)]
 
-        def point(mass, px, py, omega_extra=0):
+        def share(mass, partials, rest):
+            # One body's share: partials[j] = (dV_x/dw_j, dV_y/dw_j) (a rotor: (dOmega/dw_j,)), rest = its acceleration at w' = 0.
+            for kk in range(k):
+                D_terms[kk].append(-mass * sum((r * e for r, e in zip(rest, partials[kk])), sp.Integer(0)))
+                for c in range(k):
+                    A_terms[kk][c].append(mass * sum((e * f for e, f in zip(partials[kk], partials[c])), sp.Integer(0)))
+
+        def point(mass, px, py):
             # A point fixed to the body or moved by the unit angles: velocity in body axes, then acceleration.
             Vx = (self.u - self.g * py + self._ddt_pos(px)).xreplace(subs_v)
             Vy = (self.vv + self.g * px + self._ddt_pos(py)).xreplace(subs_v)
             ax = self._ddt(Vx) - self.g * Vy
             ay = self._ddt(Vy) + self.g * Vx
-            for kk, w in enumerate(ws):
-                Fstar[kk] -= mass * (ax * sp.diff(Vx, w) + ay * sp.diff(Vy, w))
+            share(mass, [(sp.diff(Vx, w), sp.diff(Vy, w)) for w in ws], (ax.xreplace(zero), ay.xreplace(zero)))
 
         def rotor(inertia, Omega):
-            Od = self._ddt(Omega)
-            for kk, w in enumerate(ws):
-                Fstar[kk] -= inertia * Od * sp.diff(Omega, w)
+            share(inertia, [(sp.diff(Omega, w),) for w in ws], (self._ddt(Omega).xreplace(zero),))
 
         # The rigid part: mass m_R with first moment S_R about the origin and yaw inertia I_R about it.
         mR = self.par("m_R", "m_{R}", a.m_R, positive=True)
@@ -67,6 +79,8 @@ class KaneInertia:
                 else:  # a cambered axle turns with the yaw: the wheel spins at omega + a_z r about it (the rotor at omega)
                     rotor(IB, omega + self.axle_z[i] * self.g)
                     rotor(rotor_inertia, omega)
+        # The roll terms, written in F* directly (explicit in w').
+        Fstar = [sp.Integer(0)] * k
         if self.spec.dof == 4:  # the sprung mass on its roll axis (its translation at phi = 0 is the rigid part's)
             ms, hs = S.by_name("m_s"), S.by_name("h_s")
             Ix = self.par("I_x", "I_{x}", a.Ix)
@@ -83,9 +97,8 @@ class KaneInertia:
             else:  # thesis eq. 4.27 in ISO 8855 (no sprung mass: only the roll inertia)
                 Fstar[2] += -(Ix * pd - Ixz * gd)
                 Fstar[3] += Ixz * pd
-        A = sp.Matrix(k, k, lambda r, c: sp.factor_terms(sp.expand(-sp.diff(Fstar[r], self.accels[c]))))
-        zero = {x: 0 for x in self.accels}
-        D = sp.Matrix([sp.factor_terms(sp.expand(f.xreplace(zero))) for f in Fstar])
+        A = sp.Matrix(k, k, lambda r, c: sp.factor_terms(sp.expand(sp.Add(*A_terms[r][c]) - sp.diff(Fstar[r], self.accels[c]))))
+        D = sp.Matrix([sp.factor_terms(sp.expand(sp.Add(*D_terms[r]) + Fstar[r].xreplace(zero))) for r in range(k)])
         return A, D
 
     def _pos(self, i):
