@@ -14,7 +14,7 @@ from agv_mj.formats.signals import Schedule, Signal
 from agv_mj.formats.vehicle import GRAVITY_MPS2
 from agv_mj.mujoco.build import build_spec, check_wheels_touch, compile_model
 from agv_mj.mujoco.law import installed
-from agv_mj.mujoco.simulator import Simulator
+from agv_mj.mujoco.simulator import Simulator, planar_shortcuts
 from agv_mj.vehicle import loads
 from agv_mj.vehicle.load import load_spec, parse_spec
 from helpers import caster, driving, mujoco_run, steered, vehicle
@@ -130,6 +130,36 @@ def test_two_fresh_runs_are_identical():
     b = mujoco_run(spec, None, 0.5, **FREE)
     for col in a.names:
         assert np.array_equal(a[col], b[col]), col
+
+
+SHORTCUTS = int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
+@pytest.mark.parametrize("path", MODELS, ids=lambda p: p.stem)
+def test_the_planar_scenes_skipped_stages_change_no_step(path):
+    """The planar scene runs without collision detection and constraint assembly (no row can arise there); the same run with
+    both stages back in MuJoCo's step gives the same trace bit for bit. A free base keeps both (its wheels touch the floor)."""
+    spec = load_spec(path)
+    sim = Simulator(spec)
+    assert sim.model.opt.disableflags & SHORTCUTS == planar_shortcuts(sim.model)  # both, but for motors with friction loss
+    inputs = spec.inputs or Schedule(current_A={u.name: Signal.constant(1.0) for u in spec.units if u.driven})
+    fast = sim.run(inputs, 0.3)
+    sim.model.opt.disableflags &= ~SHORTCUTS
+    full = sim.run(inputs, 0.3)
+    assert all(np.array_equal(fast[c], full[c]) for c in fast.names)
+    assert not Simulator(spec, options=MujocoOptions(**FREE)).model.opt.disableflags & SHORTCUTS
+
+
+def test_a_model_with_a_joint_limit_keeps_its_constraint_stage():
+    """A limited joint (or friction loss) can produce a constraint row: the planar shortcut then skips collisions only."""
+    m = Simulator(load_spec(MODELS[1])).model
+    contact = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    assert planar_shortcuts(m) == SHORTCUTS
+    m.jnt_limited[-1] = 1
+    assert planar_shortcuts(m) == contact
+    m.jnt_limited[-1] = 0
+    m.dof_frictionloss[-1] = 0.1
+    assert planar_shortcuts(m) == contact
 
 
 def test_callback_is_restored_and_never_double_counted():

@@ -51,6 +51,16 @@ class IdealForks:
             m.body_quat[body] = axis_angle_quat(axis, float(a))
 
 
+def planar_shortcuts(m: mujoco.MjModel) -> int:
+    """The stages of MuJoCo's step a planar scene skips (its disable flags): collision detection, as no geom pair there can
+    touch (build: ``conaffinity``), and, where no other constraint row can arise either (no equality, tendon, joint limit or
+    friction loss), the assembly of the empty constraint set (``qacc`` is ``qacc_smooth`` either way)."""
+    flags = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    if not (m.neq or m.ntendon or m.jnt_limited.any() or m.dof_frictionloss.any()):
+        flags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    return flags
+
+
 class Simulator:
     """A prepared vehicle compiled for MuJoCo, with its wheel law and input mapping.
 
@@ -77,8 +87,8 @@ class Simulator:
             voltage_drive(mspec, vspec, voltage_units)
         self.model = m = mspec.compile()
         check_wheels_touch(m, vspec)
-        if options.base != "free":  # no geom pair of the planar scene can touch (build: conaffinity): skip collision detection
-            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        if options.base != "free":
+            m.opt.disableflags |= planar_shortcuts(m)
         self.spec = vspec
         arr = vehicle.arrays
         ids = WheelIds.of(vehicle, m)
