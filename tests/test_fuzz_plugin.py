@@ -6,7 +6,7 @@ the bodies that reference it (wheels left out, the chassis added, a second
 instance). Each model is loaded through plain ``import mujoco`` (the plugin
 registered by the package's entry point) and stepped; the same models go
 once through the C host under AddressSanitizer and UBSan
-(``tests/test_sanitizer.py``'s driver).
+(the sanitizer driver of ``tests/conftest.py``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_sanitizer import driver  # noqa: F401 - the compiled C host, a fixture
 
 from agv_mj.formats.options import MujocoOptions
 from agv_mj.mujoco.export import mjcf
@@ -130,9 +129,10 @@ def test_the_plugin_fuzzer_refuses_a_known_bad_configuration():
     assert out.startswith("refused") and "fz" in out, out
 
 
+@pytest.mark.xdist_group("sanitizers")  # with tests/test_sanitizer.py: one build of the driver (tests/conftest.py)
 @settings(max_examples=1, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture], derandomize=True)
 @given(cases=st.lists(st.tuples(st.sampled_from(sorted(BASES)), EDITS, LAYOUTS), min_size=12, max_size=12))
-def test_fuzzed_configurations_under_the_sanitizers(driver, tmp_path_factory, cases):  # noqa: F811
+def test_fuzzed_configurations_under_the_sanitizers(driver, tmp_path_factory, cases):
     tmp = tmp_path_factory.mktemp("asan_fuzz")
     files = []
     for k, (base, edit, layout) in enumerate(cases):

@@ -50,12 +50,32 @@ def test_a_random_policy_runs_and_resets_to_the_same_start():
     np.testing.assert_array_equal(first, again)
 
 
+# Half a metre straight, from rest to rest at 0.1 m/s^2 (4.5 s and the settling; the shipped 2 m at 0.05 m/s^2 take 12.6 s).
+SHORT_STRAIGHT = """
+[path]
+name = "short_straight"
+[[segments]]
+type = "straight"
+length_m = 0.5
+[speed]
+cruise_mps = 0.5
+accel_mps2 = 0.1
+"""
+
+
+@pytest.fixture(scope="module")
+def short_straight(tmp_path_factory):
+    p = tmp_path_factory.mktemp("paths") / "short_straight.toml"
+    p.write_text(SHORT_STRAIGHT)
+    return load_path(p)
+
+
 @pytest.mark.parametrize("engine", ["analytic", "mujoco"])
-def test_the_shipped_controller_through_the_env_is_agv_mj_track(engine):
+def test_the_shipped_controller_through_the_env_is_agv_mj_track(engine, short_straight):
     """The tracker as a policy reproduces ``track``'s states bit for bit (the same plant, the same controls), and tracks well."""
     spec = load_spec(resolve("concic2", "models"))
-    ref = reference_of(load_path(resolve("straight", "paths")), 0.5)
-    env = PathTrackingEnv(spec, load_path(resolve("straight", "paths")), speed_mps=0.5, engine=engine)
+    ref = reference_of(short_straight, 0.5)
+    env = PathTrackingEnv(spec, short_straight, speed_mps=0.5, engine=engine)
     policy = TrackerPolicy(env)
     env.reset(seed=0)
     states, rewards = [env.measurement.q.copy()], []
@@ -86,13 +106,13 @@ def test_vectorised_environments_step_together():
     envs.close()
 
 
-def test_a_vehicle_whose_wheels_slip_runs_the_shipped_controller_as_track_does():
+def test_a_vehicle_whose_wheels_slip_runs_the_shipped_controller_as_track_does(short_straight):
     """Slipping wheels: the policy's tracker on the rolling twin reads the plant's state without its spins; the first second of the
     environment's states is track's (its currents stay inside the action space there)."""
     from pathlib import Path
 
     spec = load_spec(Path(__file__).parent.parent / "models" / "limits" / "four_ds_slip.toml")
-    path = load_path(resolve("straight", "paths"))
+    path = short_straight
     env = PathTrackingEnv(spec, path, speed_mps=0.5)
     policy = TrackerPolicy(env)
     env.reset(seed=0)

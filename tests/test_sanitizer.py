@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
-import mujoco
 import pytest
 
 from agv_mj.formats.options import MujocoOptions
@@ -25,7 +23,6 @@ from agv_mj.vehicle.load import load_spec
 
 ROOT = Path(__file__).parent.parent
 MODELS = sorted((ROOT / "models").glob("*.toml"))
-CC = shutil.which("cc") or shutil.which("gcc")
 
 BAD = {
     "non_number": (lambda c: c.update(cornering="abc"), "value 1 is not a finite number"),
@@ -42,35 +39,6 @@ BAD = {
 }
 
 
-@pytest.fixture(scope="module")
-def driver(tmp_path_factory):
-    if CC is None:
-        pytest.fail("no C compiler (cc or gcc) on PATH: the package's own build needs one too")
-    inc = Path(mujoco.__file__).parent
-    lib = inc / f"libmujoco.so.{mujoco.__version__}"
-    out = tmp_path_factory.mktemp("asan") / "driver"
-    cmd = [
-        CC,
-        "-g",
-        "-O1",
-        "-fsanitize=address,undefined",
-        "-fno-omit-frame-pointer",
-        "-fno-sanitize-recover=undefined",
-        "-o",
-        str(out),
-        str(ROOT / "tests/native/driver.c"),
-        str(ROOT / "agv_mj/native/wheel_law.c"),
-        f"-I{inc / 'include'}",
-        f"-I{ROOT / 'agv_mj/native'}",
-        str(lib),
-        f"-Wl,-rpath,{inc}",
-        "-lm",
-    ]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    return out
-
-
 def _bad_xml(good: str, edit) -> str:
     """``good`` MJCF with the instance's config edited (a bad config cannot be compiled to XML: compiling runs init)."""
     cfg = dict(re.findall(r'<config key="([^"]+)" value="([^"]*)"/>', good))
@@ -79,6 +47,7 @@ def _bad_xml(good: str, edit) -> str:
     return re.sub(r'(<instance name="wheel_law">)(\s*<config [^>]*/>)+', lambda m: m.group(1) + block, good)
 
 
+@pytest.mark.xdist_group("sanitizers")  # with the plugin fuzzer's sanitizer run: one build of the driver (tests/conftest.py)
 def test_models_and_bad_configurations_run_clean_under_the_sanitizers(driver, tmp_path):
     files = {}
     for p in MODELS:

@@ -143,11 +143,16 @@ def brake_actuator(m: mujoco.MjModel, body: int) -> int:
     return -1
 
 
+def _rows(*columns) -> np.ndarray:
+    """``(n, 3)`` from three columns (``np.stack(..., axis=1)``, without its checks: the law runs at every step)."""
+    out = np.empty((len(columns[0]), 3))
+    out[:, 0], out[:, 1], out[:, 2] = columns
+    return out
+
+
 def _cross(a, b):
     """Row-wise cross product, written out as ``mju_cross`` computes it."""
-    return np.stack(
-        [a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1
-    )
+    return _rows(a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -276,14 +281,14 @@ class WheelLaw:
         xpos = d.xpos[b]
         axis = d.xmat[b][:, [1, 4, 7]]  # spin axis (local y), world
         hn = np.sqrt(axis[:, 1] * axis[:, 1] + axis[:, 0] * axis[:, 0])
-        h = np.stack([axis[:, 1] / hn, -axis[:, 0] / hn, np.zeros(self.n)], axis=1)
-        nvec = np.stack([-h[:, 1], h[:, 0], np.zeros(self.n)], axis=1)
+        h = _rows(axis[:, 1] / hn, -axis[:, 0] / hn, 0.0)
+        nvec = _rows(-h[:, 1], h[:, 0], 0.0)
         w, vlin = d.cvel[b, :3], d.cvel[b, 3:]
         wf = d.cvel[self.parent, :3]  # the fork's (or chassis's) rotation: no spin
         rB = xpos - d.subtree_com[self.root]
         # Contact point: the rim's lowest point, B + R e with e = (a_z a - z) / cos(gamma): R a_z n across, -R cos(gamma) down.
         cg = np.sqrt(1 - axis[:, 2] * axis[:, 2])
-        off = np.stack([self.R * axis[:, 2] * nvec[:, 0], self.R * axis[:, 2] * nvec[:, 1], -self.R * cg], axis=1)
+        off = _rows(self.R * axis[:, 2] * nvec[:, 0], self.R * axis[:, 2] * nvec[:, 1], -self.R * cg)
         vB = vlin + _cross(w, rB)
         vP = vB + _cross(wf, off)
         vC = vB + _cross(w, off)
@@ -333,16 +338,17 @@ class WheelLaw:
             f["kappa"], f["v_long"], self.constants.abs_slip, self.v_eps, self.law
         )
         brake = wheel_law.brake_torque(T_b, d.qvel[self.spin_first], self.constants.omega_eps, self.law)
+        qfrc, cdof = d.qfrc_passive, d.cdof
         for i in range(self.n):
             ch = self.chains[i]
-            cd = d.cdof[ch]
-            d.qfrc_passive[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (
+            cd = cdof[ch]
+            qfrc[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (
                 cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2]
             )
             if not self.slipping[i]:  # the spin joint's damping moved from the wheel's spin to the rolling spin v_long / R
-                d.qfrc_passive[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
+                qfrc[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
             if has_brake[i]:
-                d.qfrc_passive[ch[0]] += brake[i]
+                qfrc[ch[0]] += brake[i]
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""
