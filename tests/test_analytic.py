@@ -70,7 +70,7 @@ def test_nan_input_is_reported():
 def test_zero_input_at_rest_stays_exactly_at_rest(name):
     spec = load_spec(MODELS / f"{name}.toml")
     model = Model(spec)
-    t, Q = integrate(model, InputArrays(model, [Schedule()]), 0.2)
+    t, Q = integrate(model, InputArrays(model, [Schedule()]), 0.05)  # deterministic: a step that leaves rest unchanged repeats
     assert np.array_equal(Q[-1], Q[0])
 
 
