@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
+
+import pytest
 
 PKG = Path(__file__).parent.parent / "agv_mj"
 
@@ -46,10 +49,19 @@ def modules() -> dict[str, Path]:
     return out
 
 
+pytestmark = pytest.mark.xdist_group("architecture")  # one worker parses the modules once (import_graph)
+
+
 def group(name: str) -> str:
     """The layered unit a module belongs to (its top package below agv_mj)."""
     parts = name.split(".")
     return ".".join(parts[:2]) if len(parts) > 1 else name
+
+
+@functools.cache
+def import_graph() -> dict[str, frozenset[str]]:
+    """Each module's imports of other agv_mj modules (parsed once: three tests read it)."""
+    return {name: frozenset(deps) for name, deps in imports(modules()).items()}
 
 
 def imports(mods: dict[str, Path]) -> dict[str, set[str]]:
@@ -73,7 +85,7 @@ def test_every_module_has_a_layer():
 
 
 def test_no_import_goes_up_or_across():
-    graph = imports(modules())
+    graph = import_graph()
     bad = []
     for mod, deps in graph.items():
         for dep in deps:
@@ -86,13 +98,13 @@ def test_no_import_goes_up_or_across():
 
 
 def test_engines_do_not_import_each_other():
-    graph = imports(modules())
+    graph = import_graph()
     bad = [f"{m} -> {d}" for m, ds in graph.items() for d in ds if {group(m), group(d)} == {"agv_mj.analytic", "agv_mj.mujoco"}]
     assert not bad, bad
 
 
 def test_no_import_circle():
-    graph = imports(modules())
+    graph = import_graph()
     state: dict[str, int] = {}
     cycles = []
 
