@@ -41,7 +41,7 @@ class KaneInertia:
             # One body's share: partials[j] = (dV_x/dw_j, dV_y/dw_j) (a rotor: (dOmega/dw_j,)), rest = its acceleration at w' = 0.
             for kk in range(k):
                 D_terms[kk].append(-mass * sum((r * e for r, e in zip(rest, partials[kk])), sp.Integer(0)))
-                for c in range(k):
+                for c in range(kk, k):  # A is symmetric: its upper triangle, mirrored below
                     A_terms[kk][c].append(mass * sum((e * f for e, f in zip(partials[kk], partials[c])), sp.Integer(0)))
 
         def point(mass, px, py):
@@ -97,7 +97,13 @@ class KaneInertia:
             else:  # thesis eq. 4.27 in ISO 8855 (no sprung mass: only the roll inertia)
                 Fstar[2] += -(Ix * pd - Ixz * gd)
                 Fstar[3] += Ixz * pd
-        A = sp.Matrix(k, k, lambda r, c: sp.factor_terms(sp.expand(sp.Add(*A_terms[r][c]) - sp.diff(Fstar[r], self.accels[c]))))
+        # (the roll terms' A is symmetric too: each coupling appears in both rows, e.g. m_s h_s sin(phi) in (u', r') and (r', u'))
+        upper = {
+            (r, c): sp.factor_terms(sp.expand(sp.Add(*A_terms[r][c]) - sp.diff(Fstar[r], self.accels[c])))
+            for r in range(k)
+            for c in range(r, k)
+        }
+        A = sp.Matrix(k, k, lambda r, c: upper[(min(r, c), max(r, c))])
         D = sp.Matrix([sp.factor_terms(sp.expand(sp.Add(*D_terms[r]) + Fstar[r].xreplace(zero))) for r in range(k)])
         return A, D
 
