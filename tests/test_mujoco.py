@@ -137,8 +137,9 @@ SHORTCUTS = int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.
 
 @pytest.mark.parametrize("path", MODELS, ids=lambda p: p.stem)
 def test_the_planar_scenes_skipped_stages_change_no_step(path):
-    """The planar scene runs without collision detection and constraint assembly (no row can arise there); the same run with
-    both stages back in MuJoCo's step gives the same trace bit for bit. A free base keeps both (its wheels touch the floor)."""
+    """The planar scene runs without collision detection, and without constraint assembly where no row can arise
+    (:func:`planar_shortcuts`); the same run with both stages back in MuJoCo's step gives the same trace bit for bit. A free
+    base keeps both (its wheels touch the floor)."""
     spec = load_spec(path)
     sim = Simulator(spec)
     assert sim.model.opt.disableflags & SHORTCUTS == planar_shortcuts(sim.model)  # both, but for motors with friction loss
