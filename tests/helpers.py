@@ -194,3 +194,14 @@ def derived(vehicle):
     if isinstance(vehicle, str):  # the shipped vehicles' derivations of docs/equations.md's tables (tests/test_docs.py)
         return dict(shipped_derivations())[vehicle]
     return derive(vehicle)
+
+
+def path_file(folder: Path, text: str):
+    """A path file written into ``folder`` from its TOML ``text`` (its ``[path] name``), read back with ``load_path``."""
+    import tomllib
+
+    from agv_mj.control.reference import load_path
+
+    p = folder / f"{tomllib.loads(text)['path']['name']}.toml"
+    p.write_text(text)
+    return load_path(p)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).parent.parent / "agv_mj"
+pytestmark = pytest.mark.xdist_group("architecture")  # one worker parses the modules once (import_graph)
 
 # Each package (or module) stands on the ones with a lower layer number; same-layer packages are peers.
 LAYERS = {
@@ -47,9 +48,6 @@ def modules() -> dict[str, Path]:
             parts = parts[:-1]
         out[".".join(parts)] = p
     return out
-
-
-pytestmark = pytest.mark.xdist_group("architecture")  # one worker parses the modules once (import_graph)
 
 
 def group(name: str) -> str:

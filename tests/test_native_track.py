@@ -25,6 +25,7 @@ from agv_mj.control.tracker import Gains
 from agv_mj.errors import EngineError
 from agv_mj.formats.shipped import resolve
 from agv_mj.vehicle.load import load_spec
+from helpers import path_file
 
 MODELS = Path(__file__).parent.parent / "models"
 FIELDS = ("states", "steer", "current", "omega", "F_z", "cross_track_m", "heading_err_rad", "point_xy", "ref_xy", "qpos")
@@ -53,9 +54,7 @@ accel_mps2 = 0.5
 
 @pytest.fixture(scope="module")
 def short_ref(tmp_path_factory):
-    p = tmp_path_factory.mktemp("paths") / "short.toml"
-    p.write_text(SHORT)
-    return reference_of(load_path(p))
+    return reference_of(path_file(tmp_path_factory.mktemp("paths"), SHORT))
 
 
 def assert_twins(a, b):

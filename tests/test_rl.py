@@ -8,11 +8,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import agv_mj.rl  # noqa: F401 - registers the environment
-from agv_mj.control.reference import load_path, reference_of
+from agv_mj.control.reference import reference_of
 from agv_mj.control.run import track
 from agv_mj.formats.shipped import resolve
 from agv_mj.rl.tracking import DEFAULT_PEAK_CURRENT_A, PathTrackingEnv, TrackerPolicy
 from agv_mj.vehicle.load import load_spec
+from helpers import path_file
 
 
 @pytest.mark.parametrize("engine", ["analytic", "mujoco"])
@@ -65,9 +66,7 @@ accel_mps2 = 0.1
 
 @pytest.fixture(scope="module")
 def short_straight(tmp_path_factory):
-    p = tmp_path_factory.mktemp("paths") / "short_straight.toml"
-    p.write_text(SHORT_STRAIGHT)
-    return load_path(p)
+    return path_file(tmp_path_factory.mktemp("paths"), SHORT_STRAIGHT)
 
 
 @pytest.mark.parametrize("engine", ["analytic", "mujoco"])
