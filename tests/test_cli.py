@@ -31,21 +31,23 @@ def test_schema_is_valid_and_accepts_every_model(capsys):
     assert main(["schema"]) == 0
     schema = json.loads(capsys.readouterr().out)
     jsonschema.Draft202012Validator.check_schema(schema)
+    validator = jsonschema.Draft202012Validator(schema)  # checked once above (jsonschema.validate checks it on every call)
     for path in MODELS:
-        jsonschema.validate(tomllib.loads(path.read_text()), schema)
+        validator.validate(tomllib.loads(path.read_text()))
 
 
 def test_schema_rejects_what_the_validator_rejects(capsys):
     main(["schema"])
     schema = json.loads(capsys.readouterr().out)
+    validator = jsonschema.Draft202012Validator(schema)
     doc = tomllib.loads(MODELS[0].read_text())
     doc["units"][0]["radius_m"] = -1.0
     with pytest.raises(jsonschema.ValidationError):
-        jsonschema.validate(doc, schema)
+        validator.validate(doc)
     doc["units"][0]["radius_m"] = 0.1
     doc["units"][0]["raduis"] = 0.1
     with pytest.raises(jsonschema.ValidationError):
-        jsonschema.validate(doc, schema)
+        validator.validate(doc)
 
 
 def test_bad_file_one_line_per_problem_no_traceback(tmp_path):

@@ -200,7 +200,8 @@ def test_a_prepared_vehicle_caches_what_it_derives():
 
 
 def test_schema_emits_the_entry_limits_the_validator_enforces():
-    """A table signal of 100 001 samples: refused by the validator and by the JSON Schema (maxItems), alike."""
+    """A table signal of 100 001 sample times: refused by the validator and by the JSON Schema (maxItems), alike (its values are
+    one: the schema does not compare the two lengths, and jsonschema checks each of 100 001 items in Python)."""
     import jsonschema
 
     from agv_mj.formats.schema import vehicle_schema
@@ -209,7 +210,7 @@ def test_schema_emits_the_entry_limits_the_validator_enforces():
 
     doc = {"name": "x", "body": {"mass_kg": 10.0, "cg_height_m": 0.1, "yaw_inertia_kgm2": 1.0}}
     n = 100_001
-    doc["inputs"] = {"current_A": {"left": {"type": "table", "time_s": list(range(n)), "value": [0.0] * n}}}
+    doc["inputs"] = {"current_A": {"left": {"type": "table", "time_s": list(range(n)), "value": [0.0]}}}
     schema = vehicle_schema()
 
     def limits(errors):
