@@ -180,7 +180,7 @@ class Model:
         B = q.shape[0]
         w = self.wheels(q, steer)
         if F_z is None:
-            F_z = np.broadcast_to(ar.F_static, (B, self.n))
+            F_z = np.repeat(ar.F_static[None, :], B, axis=0)
         fo = self.forces(w, F_z, current, voltage, steer, brake)
         u, v, p, r, phi = q[:, IU, None], q[:, IV, None], q[:, IP], q[:, IR, None], q[:, IPHI]
         c, s, px, py, ox, oy, psidot = w["c"], w["s"], w["px"], w["py"], w["ox"], w["oy"], w["psidot"]
@@ -199,7 +199,7 @@ class Model:
                 a_l0 + psid * w["v_lat"] + r * (s * oxd - c * oyd)
             )  # The wheels' masses at their centres: the contact points but on an exactly read Type B column.
         Em, m0x, m0y = E, a0x, a0y
-        if ar.exact_b.any():
+        if ar.any_exact_b:
             mox, moy, mpx, mpy = ar.contact_points(c, s, rim=False)
             Em = partials(ar, mpx, mpy, mox, moy)
             m0x = -r * v - r**2 * mpx - spin * mox
@@ -208,10 +208,10 @@ class Model:
         Fx = c * F_h - s * fo["F_n"]
         Fy = s * F_h + c * fo["F_n"]
         # Generalised forces: contacts, the wheels' own inertia, spin, the rigid part, roll, servos.
-        f = np.einsum("bnik,bni->bk", E, np.stack([Fx, Fy], axis=-1))
-        f -= np.einsum("n,bnik,bni->bk", ar.m_w, Em, np.stack([m0x, m0y], axis=-1))
+        f = np.einsum("bnk,bn->bk", E[:, :, 0, :], Fx) + np.einsum("bnk,bn->bk", E[:, :, 1, :], Fy)
+        f -= np.einsum("bnk,bn->bk", Em[:, :, 0, :], ar.m_w * m0x) + np.einsum("bnk,bn->bk", Em[:, :, 1, :], ar.m_w * m0y)
         f -= np.einsum("n,bnk,bn->bk", ar.k_spin, g, a_l0)
-        if ar.exact_b.any():  # the cambered wheel's spin-yaw coupling I_B a_z / R (mass.mass_matrix)
+        if ar.any_exact_b:  # the cambered wheel's spin-yaw coupling I_B a_z / R (mass.mass_matrix)
             cc = ar.I_B * ar.axle_z(c, s) / ar.R
             f[:, 3] -= np.sum(cc * a_l0, axis=1)
         r1, u1, v1 = r[:, 0], u[:, 0], v[:, 0]
@@ -228,15 +228,15 @@ class Model:
             f[:, 3] += ms_hs * sp * r1 * v1 - 2.0 * K * sp * cp * r1 * p - ar.Ixz * sp * p * p
         if self.nsw:
             f[:, 4:] += fo["tau"][:, ar.sw_idx]
-        M = add_roll_mass(ar, phi, mass_matrix(ar, c, s, E, Em))
-        fr = ar.free
+        M = add_roll_mass(ar, phi, mass_matrix(ar, c, s, E, Em, g))
+        fr, (rows, cols) = ar.free_rows, ar.free_block
         a = np.zeros((B, ar.k))
-        a[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], f[:, fr][..., None])[..., 0]
+        a[:, fr] = np.linalg.solve(M[:, rows, cols], f[:, fr][..., None])[..., 0]
         # Longitudinal ground force on each wheel: drive and rolling resistance
         # less what spins the wheel (and rotor) up, k (a_l0 + g . a).
         a_l = a_l0 + np.einsum("bnk,bk->bn", g, a)
         fo["F_ground_long"] = F_h - ar.k_spin * a_l
-        if ar.exact_b.any():
+        if ar.any_exact_b:
             fo["F_ground_long"] = fo["F_ground_long"] - cc * a[:, 3:4]
         return a, w, fo, F_z
 
@@ -268,13 +268,13 @@ class Model:
         _, _, _, g0 = g_of(psi0)
         c1, s1, E1, g1 = g_of(psi1)
         Em1 = None
-        if a.exact_b.any():
+        if a.any_exact_b:
             mox, moy, mpx, mpy = a.contact_points(c1, s1, rim=False)
             Em1 = partials(a, mpx, mpy, mox, moy)
         M = add_roll_mass(a, q[:, IPHI], mass_matrix(a, c1, s1, E1, Em1))
         dw = np.einsum("bnk,bk->bn", g0 - g1, w)
         rhs = np.einsum("bkl,bl->bk", M, w) + np.einsum("n,bnk,bn->bk", a.k_spin * changed, g1, dw)
-        if a.exact_b.any():  # the spin's impulse also reaches the yaw through a cambered axle
+        if a.any_exact_b:  # the spin's impulse also reaches the yaw through a cambered axle
             rhs[:, 3] += np.sum(changed * a.I_B * a.axle_z(c1, s1) / a.R * dw, axis=1)
         fr = a.free
         w1 = w.copy()

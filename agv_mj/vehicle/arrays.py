@@ -78,6 +78,7 @@ class VehicleArrays:
                     self.b_arm[i] = u.steering.offset_m
                     self.b_rim[i] = u.radius_m * np.sin(u.steering.inclination_rad)
                     self.b_sin[i] = np.sin(u.steering.inclination_rad)
+        self.any_exact_b = bool(self.exact_b.any())  # (read at every evaluation: a Python bool, not an array reduction)
         self._laws(us)
         # The floor's patches, rows [X_min, X_max, Y_min, Y_max, mu] in the world frame (docs/limits.md).
         self.patches = np.array([[*p.x_m, *p.y_m, p.mu] for p in spec.floor.patches], dtype=float).reshape(-1, 5)
@@ -185,6 +186,7 @@ class VehicleArrays:
         # Columns of the generalised accelerations (u', v', p', r', psi''...) that are free at this DOF.
         self.free = [0, 1, 2, 3] if roll else ([0, 1, 3] if spec.dof == 3 else [0, 3])
         self.free += [4 + j for j in range(self.nsw)]
+        self.free_rows, self.free_block = np.array(self.free), np.ix_(self.free, self.free)  # (indices of M's free rows and block)
         # Steering servos (servo mode): gains on the unit's inertia about its axis, with the wheel mass's offset.
         self.kp, self.kv, self.tau_max = np.zeros(n), np.zeros(n), np.full(n, np.inf)
         for i, u in enumerate(spec.units):
@@ -237,7 +239,7 @@ class VehicleArrays:
         psid = rate * cl / (cd * cd + cl * cl * sd * sd)
         ox, oy, _, _ = self.contact_points(c, s)
         oxd, oyd = -oy * psid, ox * psid  # an offset that turns with the heading
-        if self.exact_b.any():  # the offset swings about the inclined axis, the rim point with the camber
+        if self.any_exact_b:  # the offset swings about the inclined axis, the rim point with the camber
             e = self.exact_b
             bxd = rate * (-self.b_arm * cl * sd + self.b_rim * cd * s) + psid * self.b_rim * sd * c
             byd = rate * (self.b_arm * cd - self.b_rim * cd * c) + psid * self.b_rim * sd * s
@@ -252,7 +254,7 @@ class VehicleArrays:
         (``rim=False``: the wheel centre, where its mass is)."""
         ox = self.d * (self.c1 * c - self.c2 * s)
         oy = self.d * (self.c1 * s + self.c2 * c)
-        if self.exact_b.any():  # the real inclined axis: column angle delta from the heading, tan(psi) = cos(lambda) tan(delta)
+        if self.any_exact_b:  # the real inclined axis: column angle delta from the heading, tan(psi) = cos(lambda) tan(delta)
             e = self.exact_b
             cl = self.cos_lam
             den = np.sqrt(cl * cl * c * c + s * s)

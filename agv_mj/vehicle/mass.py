@@ -36,19 +36,20 @@ def partials(arr, px, py, ox, oy) -> np.ndarray:
     return E
 
 
-def mass_matrix(arr, c, s, E, Em=None) -> np.ndarray:
+def mass_matrix(arr, c, s, E, Em=None, g=None) -> np.ndarray:
     """``M`` of ``M a = f`` for headings ``(c, s)`` (``(B, n)``), ``(B, k, k)``.
 
     The constant part (the rigid body with its mass centre offset, the roll
     coupling, every unit's inertia about its steering axis) plus the wheels'
     masses at their centres, ``sum m Em^T Em``, and the spin added masses along
     the headings at the contact points, ``sum k g g^T`` with ``g = h . E``
-    (``Em``, the wheel centres' partials, is ``E`` unless a Type B column is read exactly).
+    (``Em``, the wheel centres' partials, is ``E`` unless a Type B column is read exactly; ``g``, if the caller has it).
     """
     Em = E if Em is None else Em
-    g = c[..., None] * E[:, :, 0, :] + s[..., None] * E[:, :, 1, :]
+    if g is None:
+        g = c[..., None] * E[:, :, 0, :] + s[..., None] * E[:, :, 1, :]
     M = arr.M0 + np.einsum("n,bnik,bnil->bkl", arr.m_w, Em, Em) + np.einsum("n,bnk,bnl->bkl", arr.k_spin, g, g)
-    if arr.exact_b.any():  # a cambered wheel's axle turns with the yaw: I_B (omega + a_z r)^2 / 2 (the rotor's J N^2 does not)
+    if arr.any_exact_b:  # a cambered wheel's axle turns with the yaw: I_B (omega + a_z r)^2 / 2 (the rotor's J N^2 does not)
         az = arr.axle_z(c, s)
         cc = arr.I_B * az / arr.R
         Mr = np.einsum("bn,bnk->bk", cc, g)

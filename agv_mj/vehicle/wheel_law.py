@@ -223,4 +223,4 @@ def voltage_to_current(voltage, omega, N, k_e, resistance):
 
 def servo_torque(target, angle, rate, kp, kv, limit):
     """Steering servo ``clip(kp (target - angle) - kv rate, -limit, limit)`` [N m] (both engines: MuJoCo's position actuator)."""
-    return np.clip(kp * (target - angle) - kv * rate, -limit, limit)
+    return np.minimum(np.maximum(kp * (target - angle) - kv * rate, -limit), limit)  # (np.clip's arithmetic, without its wrapper)
