@@ -120,6 +120,35 @@ def test_generated_rhs_equals_the_numpy_reference_and_the_compiled_engine(name, 
     assert _rel(got, c) < 1e-12
 
 
+def test_the_inertia_forces_factor_terms_is_sympys():
+    """agv_mj.equations.kane.factor_terms (sympy's own skipped where it has nothing to pull out) gives sympy.factor_terms's
+    expression, the same tree: on every entry of A and D of a derivation, expanded again, and on sums it must hand to sympy."""
+    from agv_mj.equations.kane import factor_terms
+
+    x, y, z, w = sp.symbols("x y z w", real=True)
+    d = derived("concic3")
+    entries = [sp.expand(e) for e in [*d.A, *d.D]]
+    crafted = [
+        x * y + x * z,  # a common factor
+        -x - y,  # a common sign
+        2 * x + 4 * y,  # a common integer
+        x / 2 + 3 * y / 2,  # rational coefficients
+        x * sp.sqrt(2 * y**2 + 2 * z**2) + w,  # a sum inside a power, with its own common factor
+        sp.sin(x * y + x * z) * w + z,  # a sum inside a function
+        sp.sqrt(x) * y + z,  # a power that is not an integer, nothing common
+        x / y + z,  # a power below 0, nothing common
+        x**2 * y + x * z,  # a base common at different powers
+        x / y + z / y,  # a common denominator
+        x * y - z + 3,  # nothing to pull out
+    ]
+    changed = 0
+    for e in entries + crafted:
+        want = sp.factor_terms(e)
+        assert sp.srepr(factor_terms(e)) == sp.srepr(want), e
+        changed += want != e
+    assert changed >= 8  # (the entries and cases where sympy's changes the expression are among them)
+
+
 def test_generated_rhs_with_voltage_driven_motors():
     """CONCIC-2 (k_e given): one motor on a voltage, the other on its current (NaN voltage), as the engines take them."""
     model, gen = Model(shipped_vehicle("concic2")), GeneratedModel(derived("concic2"))

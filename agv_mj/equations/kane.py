@@ -11,7 +11,38 @@ The sprung mass's roll terms are the thesis's eq. 4.27 in ISO 8855.
 
 from __future__ import annotations
 
+from math import gcd
+
 import sympy as sp
+
+
+def _inner_sum(e) -> bool:
+    return not e.is_Atom and any(isinstance(a, sp.Add) or _inner_sum(a) for a in e.args)
+
+
+def factor_terms(e):
+    """``sympy.factor_terms(e)`` of an expanded expression, without its cost where it has nothing to do.
+
+    factor_terms pulls out of a sum what all its terms share (a factor, the gcd of their coefficients, a sign common to all) and
+    does the same inside every inner sum. A sum whose terms have integer coefficients of gcd 1, not all negative, no base (of
+    any power) common to all terms and no sum inside, is its own result; most entries of ``A`` and ``D`` are
+    such sums, and sympy's gcd over every term's factors was a third of a derivation. Anything else goes to sympy
+    (tests/test_equations.py holds the two equal, structurally, on every entry of a derivation and on the cases that differ).
+    """
+    if not isinstance(e, sp.Add):
+        return sp.factor_terms(e)
+    common, all_negative, g = None, True, 0
+    for t in e.args:
+        c, rest = t.as_coeff_Mul()
+        if not c.is_Integer or _inner_sum(rest):
+            return sp.factor_terms(e)
+        all_negative = all_negative and c < 0
+        g = gcd(g, int(c))
+        bases = {f.as_base_exp()[0] for f in sp.Mul.make_args(rest)}
+        common = bases if common is None else common & bases
+    if common or all_negative or g != 1:
+        return sp.factor_terms(e)
+    return e
 
 
 class KaneInertia:
@@ -99,12 +130,12 @@ class KaneInertia:
                 Fstar[3] += Ixz * pd
         # (the roll terms' A is symmetric too: each coupling appears in both rows, e.g. m_s h_s sin(phi) in (u', r') and (r', u'))
         upper = {
-            (r, c): sp.factor_terms(sp.expand(sp.Add(*A_terms[r][c]) - sp.diff(Fstar[r], self.accels[c])))
+            (r, c): factor_terms(sp.expand(sp.Add(*A_terms[r][c]) - sp.diff(Fstar[r], self.accels[c])))
             for r in range(k)
             for c in range(r, k)
         }
         A = sp.Matrix(k, k, lambda r, c: upper[(min(r, c), max(r, c))])
-        D = sp.Matrix([sp.factor_terms(sp.expand(sp.Add(*D_terms[r]) + Fstar[r].xreplace(zero))) for r in range(k)])
+        D = sp.Matrix([factor_terms(sp.expand(sp.Add(*D_terms[r]) + Fstar[r].xreplace(zero))) for r in range(k)])
         return A, D
 
     def _pos(self, i):
