@@ -272,6 +272,7 @@ class WheelLaw:
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
         self.F_z = self.F_static.copy()  # cache: loads for the next passive evaluation
         self.slipping = c.C_kappa > 0
+        self.some_slip, self.all_slip = bool(self.slipping.any()), bool(self.slipping.all())
         self.patches = c.patches
         self.brake_act = np.array([brake_actuator(model, int(b)) for b in self.wheel_body])
 
@@ -313,16 +314,21 @@ class WheelLaw:
         mu, mf_C, mf_E, F_static = self.tyre
         if len(self.patches):  # the floor's friction at the contact points
             mu = wheel_law.floor_mu(k["pw"][:, 0], k["pw"][:, 1], mu, self.patches)
-        F_lat = wheel_law.lateral_force(alpha, self.C_alpha, F_z, mu, mf_C, mf_E, F_static) + wheel_law.coulomb_side_force(
-            k["v_lat"], F_z, self.k_cn, eps, law
-        )
+        slipping = self.slipping
+        if not self.all_slip:  # (a slipping wheel's side force is its tyre's under combined slip, below)
+            F_lat = wheel_law.lateral_force(alpha, self.C_alpha, F_z, mu, mf_C, mf_E, F_static) + wheel_law.coulomb_side_force(
+                k["v_lat"], F_z, self.k_cn, eps, law
+            )
         F_roll = wheel_law.rolling_force(k["v_long"], k["speed"], F_z, self.k1, self.k2, eps, law)
         F_slip = -self.c_slip * k["v_slip"]
         kappa = np.zeros(self.n)
-        if self.slipping.any():
-            kappa = np.where(self.slipping, wheel_law.contact_slip_ratio(k["v_slip"], k["v_long"], eps, law), 0.0)
+        if self.some_slip:
+            kappa = np.where(slipping, wheel_law.contact_slip_ratio(k["v_slip"], k["v_long"], eps, law), 0.0)
             Fx, Fy = wheel_law.slipping_forces(kappa, k["v_lat"], alpha, self.constants.slip_tyre, F_z, mu, self.k_cn, eps, law)
-            F_slip, F_lat = np.where(self.slipping, Fx, F_slip), np.where(self.slipping, Fy, F_lat)
+            if self.all_slip:
+                F_slip, F_lat = Fx, Fy
+            else:
+                F_slip, F_lat = np.where(slipping, Fx, F_slip), np.where(slipping, Fy, F_lat)
         k.update(alpha=alpha, F_lat=F_lat, F_long=F_slip, F_roll=F_roll, F_z=F_z.copy(), kappa=kappa)
         return k
 
