@@ -25,12 +25,17 @@ class InputArrays:
         # Steering that moves between its jumps (ramps, tables, sines) has a rate; constants and steps have none.
         self.has_steer_rate = any(type(sig).rate is not Signal.rate for s in schedules for sig in s.steer_rad.values())
         self._last_t, self._last = None, None
+        # (batch member, unit column, signal) of each input group, looked up once: RK4 evaluates them three times a step.
+        col = {name: j for j, name in enumerate(model.names)}
+        self._signals = {
+            group: [(b, col[name], sig) for b, sch in enumerate(schedules) for name, sig in getattr(sch, group).items()]
+            for group in ("steer_rad", "current_A", "voltage_V", "brake_Nm")
+        }
 
     def _eval(self, group: str, t: float, fill: float = 0.0, rate: bool = False) -> np.ndarray:
         out = np.full((len(self.schedules), self.model.n), fill)
-        for b, sch in enumerate(self.schedules):
-            for name, sig in getattr(sch, group).items():
-                out[b, self.model.names.index(name)] = float(sig.rate(t) if rate else sig(t))
+        for b, j, sig in self._signals[group]:
+            out[b, j] = float(sig.rate(t) if rate else sig(t))
         return out
 
     def at(self, t: float):
