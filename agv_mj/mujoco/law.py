@@ -267,6 +267,9 @@ class WheelLaw:
         self.chains = [dof_chain(model, int(b)) for b in self.wheel_body]
         self.spin_damping = np.array([model.dof_damping[ch[0]] for ch in self.chains])
         self.spin_first = np.array([ch[0] for ch in self.chains])  # each chain's first dof: the wheel's spin
+        # Every chain's dofs in one row list, wheel by wheel (the plugin's order of additions, :meth:`apply`).
+        self.row_wheel = np.array([i for i, ch in enumerate(self.chains) for _ in ch], dtype=int)
+        self.row_dof = np.array([dof for ch in self.chains for dof in ch], dtype=int)
         self.C_alpha, self.k_cn, self.k1, self.k2 = c.C_alpha, c.k_cn, c.k1, c.k2
         self.tyre = (c.mu, c.mf_C, c.mf_E, c.F_static)
         self.R, self.tau_slip_s, self.c_slip, self.F_static = c.R, c.tau_slip_s, c.c_slip, c.F_static
@@ -344,17 +347,21 @@ class WheelLaw:
             f["kappa"], f["v_long"], self.constants.abs_slip, self.v_eps, self.law
         )
         brake = wheel_law.brake_torque(T_b, d.qvel[self.spin_first], self.constants.omega_eps, self.law)
-        qfrc, cdof = d.qfrc_passive, d.cdof
-        for i in range(self.n):
-            ch = self.chains[i]
-            cd = cdof[ch]
-            qfrc[ch] += (cd[:, 0] * tc[i, 0] + cd[:, 1] * tc[i, 1] + cd[:, 2] * tc[i, 2]) + (
-                cd[:, 3] * F[i, 0] + cd[:, 4] * F[i, 1] + cd[:, 5] * F[i, 2]
-            )
-            if not self.slipping[i]:  # the spin joint's damping moved from the wheel's spin to the rolling spin v_long / R
-                qfrc[ch[0]] -= self.spin_damping[i] * f["v_slip"][i] / self.R[i]
-            if has_brake[i]:
-                qfrc[ch[0]] += brake[i]
+        # Each wheel's wrench along its chain, cdof . (torque, force), the chains' rows wheel by wheel: np.add.at adds them one row
+        # after another, so a dof the chains share (the chassis's) sums its wheels in body order, as the plugin's loop.
+        qfrc, cd = d.qfrc_passive, d.cdof[self.row_dof]
+        tw, Fw = tc[self.row_wheel], F[self.row_wheel]
+        np.add.at(
+            qfrc,
+            self.row_dof,
+            (cd[:, 0] * tw[:, 0] + cd[:, 1] * tw[:, 1] + cd[:, 2] * tw[:, 2])
+            + (cd[:, 3] * Fw[:, 0] + cd[:, 4] * Fw[:, 1] + cd[:, 5] * Fw[:, 2]),
+        )
+        # Then on each spin (a dof of its wheel's chain alone: after its wrench, as the plugin): a rolling wheel's spin damping moved
+        # from the spin to the rolling spin v_long / R, and the brake.
+        rolling = ~self.slipping
+        qfrc[self.spin_first[rolling]] -= (self.spin_damping * f["v_slip"] / self.R)[rolling]
+        qfrc[self.spin_first[has_brake]] += brake[has_brake]
 
     def update_loads(self, d: mujoco.MjData) -> None:
         """After a step: cache the normal loads the next step will use."""
