@@ -276,9 +276,9 @@ class Model:
         rhs = np.einsum("bkl,bl->bk", M, w) + np.einsum("n,bnk,bn->bk", a.k_spin * changed, g1, dw)
         if a.any_exact_b:  # the spin's impulse also reaches the yaw through a cambered axle
             rhs[:, 3] += np.sum(changed * a.I_B * a.axle_z(c1, s1) / a.R * dw, axis=1)
-        fr = a.free
+        fr, (rows, cols) = a.free_rows, a.free_block
         w1 = w.copy()
-        w1[:, fr] = np.linalg.solve(M[:, fr][:, :, fr], rhs[:, fr][..., None])[..., 0]
+        w1[:, fr] = np.linalg.solve(M[:, rows, cols], rhs[:, fr][..., None])[..., 0]
         out = q.copy()
         out[:, IU : IR + 1] = w1[:, :4]
         out[:, NBODY + self.nsw : NBODY + 2 * self.nsw] = w1[:, 4:]

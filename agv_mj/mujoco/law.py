@@ -277,7 +277,8 @@ class WheelLaw:
         self.slipping = c.C_kappa > 0
         self.some_slip, self.all_slip = bool(self.slipping.any()), bool(self.slipping.all())
         self.patches = c.patches
-        self.brake_act = np.array([brake_actuator(model, int(b)) for b in self.wheel_body])
+        brake_act = np.array([brake_actuator(model, int(b)) for b in self.wheel_body])
+        self.has_brake, self.brake_ctrl = brake_act >= 0, np.maximum(brake_act, 0)  # (the ctrl index read, 0 where none)
 
     def kinematics(self, d: mujoco.MjData) -> dict:
         """Contact-point quantities of every wheel, arrays ``(n,)`` / ``(n, 3)``."""
@@ -342,8 +343,8 @@ class WheelLaw:
         T = (f["F_roll"] * self.R / f["cg"])[:, None] * f["n"]  # the rolling couple about the ground's lateral axis: R F_roll on the axle
         tc = _cross(f["rP"], F) + T
         # The brakes on the spins (a rolling wheel's reaches the ground through the tie), all wheels at once.
-        has_brake = self.brake_act >= 0
-        T_b = np.where(has_brake, d.ctrl[np.maximum(self.brake_act, 0)], 0.0) * wheel_law.abs_release(
+        has_brake = self.has_brake
+        T_b = np.where(has_brake, d.ctrl[self.brake_ctrl], 0.0) * wheel_law.abs_release(
             f["kappa"], f["v_long"], self.constants.abs_slip, self.v_eps, self.law
         )
         brake = wheel_law.brake_torque(T_b, d.qvel[self.spin_first], self.constants.omega_eps, self.law)

@@ -49,7 +49,7 @@ def stiffest_rate(arr: VehicleArrays, options: ModelOptions | None = None, brake
         C[4 + j, 4 + j] += arr.kv[i]  # steering servo damping
     M = mass_matrix(arr, c, s, E[None])[0]
     fr = arr.free
-    M, C = M[np.ix_(fr, fr)], C[np.ix_(fr, fr)]
+    M, C = M[arr.free_block], C[arr.free_block]
     if arr.nspin:  # the speeds (free w, the spins)
         nf, m = len(fr), arr.nspin
         Ms, Cs = np.zeros((nf + m, nf + m)), np.zeros((nf + m, nf + m))
