@@ -9,6 +9,9 @@ from pathlib import Path
 import mujoco
 import pytest
 
+from agv_mj.equations.cache import enlarge_sympy_cache
+
+enlarge_sympy_cache()  # before any test module imports sympy: the derivations' tests about a quarter faster
 ROOT = Path(__file__).parent.parent
 
 

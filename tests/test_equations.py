@@ -149,6 +149,25 @@ def test_the_inertia_forces_factor_terms_is_sympys():
     assert changed >= 8  # (the entries and cases where sympy's changes the expression are among them)
 
 
+def test_sympys_cache_is_enlarged_before_its_import_unless_given(monkeypatch):
+    """agv_mj.equations.cache: the variable sympy sizes its caches by, set only while sympy is not imported and not given."""
+    import os
+    import sys
+
+    import sympy.core.cache
+
+    from agv_mj.equations.cache import CACHE_SIZE, enlarge_sympy_cache
+
+    # This process: tests/conftest.py set it before any test module imported sympy, and sympy read it.
+    assert sympy.core.cache.SYMPY_CACHE_SIZE == int(os.environ["SYMPY_CACHE_SIZE"])
+    assert enlarge_sympy_cache() is False  # sympy is imported: too late, nothing is changed
+    monkeypatch.delitem(sys.modules, "sympy")  # (as before sympy's import; restored after the test)
+    monkeypatch.setenv("SYMPY_CACHE_SIZE", "500")
+    assert enlarge_sympy_cache() is False and os.environ["SYMPY_CACHE_SIZE"] == "500"  # the user's value is kept
+    monkeypatch.delenv("SYMPY_CACHE_SIZE")
+    assert enlarge_sympy_cache() is True and os.environ["SYMPY_CACHE_SIZE"] == str(CACHE_SIZE)
+
+
 def test_generated_rhs_with_voltage_driven_motors():
     """CONCIC-2 (k_e given): one motor on a voltage, the other on its current (NaN voltage), as the engines take them."""
     model, gen = Model(shipped_vehicle("concic2")), GeneratedModel(derived("concic2"))

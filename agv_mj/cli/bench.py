@@ -67,6 +67,9 @@ def _mujoco(args) -> None:
 
 
 def _equations(args) -> None:
+    from agv_mj.equations.cache import enlarge_sympy_cache
+
+    enlarge_sympy_cache()  # what agv-mj equations derives with
     from agv_mj.bench.equations import equations_bench
 
     equations_bench(args.file, batch=args.batch)

@@ -36,6 +36,9 @@ def run(args) -> int:
         )
     require_outputs(check_output(args.output, flag="-o", suffixes=SUFFIXES[args.format], inputs=[args.file]))
     opts = read_options(ModelOptions, args)
+    from agv_mj.equations.cache import enlarge_sympy_cache
+
+    enlarge_sympy_cache()  # before sympy's import, below
     from agv_mj.api import prepare
     from agv_mj.equations.derive import derive
     from agv_mj.equations.render import render

@@ -1,0 +1,30 @@
+"""sympy's cache, sized for a derivation before sympy is imported.
+
+sympy sizes each cached function's LRU cache once, when it is first imported
+(``SYMPY_CACHE_SIZE``, 1000 entries by default). A derivation expands the
+same products many times over (``A`` and ``D`` of Kane's equations,
+:mod:`agv_mj.equations.kane`): with 1000 entries most of them fall out before
+they are asked for again. With :data:`CACHE_SIZE` the shipped vehicles'
+derivations take about a quarter less time, print the same expressions, and
+the process holds a few MB more (1.4 MB deriving the six-wheel AGV, 9 MB over the
+test suite's derivations). ``agv-mj equations`` (and the test
+suite) call :func:`enlarge_sympy_cache` first; a library user sets
+``SYMPY_CACHE_SIZE`` before importing sympy.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+CACHE_SIZE = 20_000  # entries per cached function
+
+
+def enlarge_sympy_cache() -> bool:
+    """Set ``SYMPY_CACHE_SIZE`` to :data:`CACHE_SIZE` where sympy is not imported yet and the variable is not set.
+
+    Returns whether it was set (a value already given, or sympy already imported, is left as it is)."""
+    if "sympy" in sys.modules or "SYMPY_CACHE_SIZE" in os.environ:
+        return False
+    os.environ["SYMPY_CACHE_SIZE"] = str(CACHE_SIZE)
+    return True
