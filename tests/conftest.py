@@ -11,7 +11,8 @@ import pytest
 
 from agv_mj.equations.cache import enlarge_sympy_cache
 
-enlarge_sympy_cache()  # before any test module imports sympy: the derivations' tests about a quarter faster
+enlarge_sympy_cache()  # before any test module imports sympy: its derivations about a quarter faster (agv_mj/equations/cache.py)
+
 ROOT = Path(__file__).parent.parent
 
 
