@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -10,8 +11,11 @@ import mujoco
 import pytest
 
 from agv_mj.equations.cache import enlarge_sympy_cache
+from agv_mj.formats.threads import ENV, cores
 
 enlarge_sympy_cache()  # before any test module imports sympy: its derivations about a quarter faster (agv_mj/equations/cache.py)
+if "PYTEST_XDIST_WORKER_COUNT" in os.environ:  # a worker among several: its share of the cores for agv-mj's own threads
+    os.environ.setdefault(ENV, str(max(1, cores() // int(os.environ["PYTEST_XDIST_WORKER_COUNT"]))))
 
 ROOT = Path(__file__).parent.parent
 

@@ -54,6 +54,40 @@ def test_tolerance_failure_names_signal_time_and_error(tmp_path):
     assert "u_mps: max error" in msg and "at t = " in msg and "exceeds abs 1e-12" in msg
 
 
+def test_agv_mj_threads_sizes_the_pool_and_a_bad_value_is_one_line(tmp_path, capsys, monkeypatch):
+    """AGV_MJ_THREADS (agv_mj/formats/threads.py): compare's MuJoCo runs go on that many threads; unset, on the cores this
+    process may use; a value that is no whole number >= 1 is one line naming it, exit 2, before any run, nothing written."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    import agv_mj.compare.run as run
+    from agv_mj.formats.threads import threads
+
+    sizes = []
+
+    class Recording(ThreadPoolExecutor):
+        def __init__(self, max_workers=None, **kw):
+            sizes.append(max_workers)
+            super().__init__(max_workers=max_workers, **kw)
+
+    monkeypatch.setattr(run, "ThreadPoolExecutor", Recording)
+    ok = small_case(tmp_path)
+    monkeypatch.setenv("AGV_MJ_THREADS", "3")
+    assert main(["compare", str(ok)]) == 0
+    assert sizes == [3]
+    monkeypatch.delenv("AGV_MJ_THREADS")
+    assert 1 <= threads() <= os.cpu_count()
+    out = tmp_path / "r.json"
+    for bad in ("0", "-2", "two", "1.5"):
+        monkeypatch.setenv("AGV_MJ_THREADS", bad)
+        capsys.readouterr()
+        assert main(["compare", str(ok), "--json", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"AGV_MJ_THREADS = {bad!r}: a whole number of threads, at least 1" in err[0], err
+        assert not out.exists()
+    assert sizes == [3]  # (no MuJoCo run started)
+
+
 def test_compare_cli_exit_codes_and_outputs(tmp_path, capsys):
     ok = small_case(tmp_path)
     rrd, png = tmp_path / "out.rrd", tmp_path / "out.png"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
@@ -13,6 +12,7 @@ from agv_mj.analytic.model import IP, IPHI, IR, ITH, IU, IV, IX, IY, Model
 from agv_mj.errors import EngineError
 from agv_mj.formats.options import AnalyticOptions, run_problems
 from agv_mj.formats.signals import Schedule
+from agv_mj.formats.threads import threads
 from agv_mj.formats.trace import UNIT_COLUMNS, Trace
 from agv_mj.vehicle.load import run_inputs
 from agv_mj.vehicle.prepared import prepare
@@ -108,7 +108,8 @@ def simulate_batch(
     """One trace per prepared ``(vehicle, schedule)``.
 
     Compiled: each run is one call into C, on ``workers`` threads (default:
-    the machine's cores; ctypes releases the GIL). numpy: variants sharing one
+    ``AGV_MJ_THREADS``, else the cores this process may use,
+    :func:`agv_mj.formats.threads.threads`; ctypes releases the GIL). numpy: variants sharing one
     vehicle run as one vectorised batch, others one after another.
     """
     traces: list[Trace | None] = [None] * len(vehicles)
@@ -131,7 +132,7 @@ def simulate_batch(
         for m in models.values():
             m.compiled  # noqa: B018 - built once, before the threads share it
         done = 0
-        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        with ThreadPoolExecutor(max_workers=workers or threads()) as pool:
             futures = {pool.submit(compiled_run, m, schedules[k], duration_s, o, output_dt_s): k for m, o, k in jobs}
             for fut in as_completed(futures):
                 traces[futures[fut]] = fut.result()

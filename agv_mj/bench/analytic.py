@@ -5,7 +5,7 @@ Per vehicle (CONCIC-3 and the six-wheel AGV by default), at one time step:
 * one vehicle: a compiled RK4 step (the whole run in C, divided by its steps)
   against a MuJoCo step with the native wheel-law plugin, and the numpy
   reference's step;
-* a batch: per vehicle-step of ``batch`` compiled runs on the machine's cores
+* a batch: per vehicle-step of ``batch`` compiled runs on threads (``AGV_MJ_THREADS``, else one per core)
   against the bare MuJoCo step;
 * first use: a fresh process that imports agv-mj and runs one 5 s case
   (library load included; the C code is compiled when the package is
@@ -17,7 +17,6 @@ median, because the machine is shared.
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
@@ -30,6 +29,7 @@ from agv_mj.bench import MODELS
 from agv_mj.bench.mujoco import simulators, step_costs
 from agv_mj.formats.options import AnalyticOptions
 from agv_mj.formats.signals import Schedule
+from agv_mj.formats.threads import threads
 from agv_mj.vehicle.load import load_spec
 
 TARGET_SINGLE = 1.0  # compiled RK4 step / MuJoCo-with-plugin step
@@ -82,9 +82,9 @@ def first_runs(file: str) -> tuple[float, float]:
 
 def analytic(files=DEFAULT_FILES, *, batch: int = 1024, steps: int = 200, rounds: int = 5) -> dict:
     """Print and return the ratios of the compiled analytic engine to MuJoCo for each vehicle file."""
-    workers = os.cpu_count() or 1
+    workers = threads()  # AGV_MJ_THREADS, else the cores here
     results = {}
-    print(f"analytic engine against MuJoCo, one run, {rounds} interleaved rounds (medians), {workers} cores")
+    print(f"analytic engine against MuJoCo, one run, {rounds} interleaved rounds (medians), {workers} threads")
     for file in files:
         spec = load_spec(file)
         sched = spec.inputs or Schedule()

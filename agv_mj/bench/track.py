@@ -13,11 +13,12 @@ per engine: runs and simulated seconds per wall second.
 
 from __future__ import annotations
 
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+
+from agv_mj.formats.threads import threads
 
 DEFAULT_CASES = (("concic3", "circle_2m", 0.1), ("six_wheel_agv", "circle_2m", 0.1))
 
@@ -82,7 +83,7 @@ def batch_throughput(runs: int = 256, vehicle: str = "concic3", path: str = "lan
     v = _vehicle(vehicle)
     p = load_path(resolve(path, "paths"))
     speeds = np.linspace(0.3, 0.7, runs)
-    workers = os.cpu_count() or 1
+    workers = threads()  # AGV_MJ_THREADS, else the cores here
 
     def one(s):
         r = track(v, reference_of(p, float(s)), engine)

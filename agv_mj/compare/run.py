@@ -8,7 +8,6 @@ across runs.
 
 from __future__ import annotations
 
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
@@ -20,6 +19,7 @@ from agv_mj.compare.budget import Budget, pose_budget, signal_budgets
 from agv_mj.compare.case import Case
 from agv_mj.compare.claims import CheckResult, run_check
 from agv_mj.compare.metrics import SignalResult, final_pose_errors, on_time_base, signal_errors
+from agv_mj.formats.threads import threads
 from agv_mj.formats.trace import Trace
 
 REFINEMENTS = (1, 2, 4)  # MuJoCo runs at h / k
@@ -110,12 +110,13 @@ def run_mujoco(case: Case, schedule=None, *, timestep_s: float | None = None) ->
 
 def compare(case: Case) -> Result:
     """Run both engines (MuJoCo refined twice) and evaluate the case."""
+    pool_size = threads()  # (AGV_MJ_THREADS checked before any run)
     t0 = time.perf_counter()
     a = run_analytic(case)
     t1 = time.perf_counter()
     h = mujoco_step(case)
     # MuJoCo's runs on threads (its loop releases the GIL), the longest first: h/4 beside h/2, h and the variants on two cores.
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+    with ThreadPoolExecutor(max_workers=pool_size) as pool:
         runs = {k: pool.submit(run_mujoco, case, timestep_s=h / k) for k in sorted(REFINEMENTS, reverse=True)}
         schedules = case.variant_schedules()
         var_runs = {name: pool.submit(run_mujoco, case, s) for name, s in schedules.items()}
