@@ -271,7 +271,7 @@ class Model:
         if a.any_exact_b:
             mox, moy, mpx, mpy = a.contact_points(c1, s1, rim=False)
             Em1 = partials(a, mpx, mpy, mox, moy)
-        M = add_roll_mass(a, q[:, IPHI], mass_matrix(a, c1, s1, E1, Em1))
+        M = add_roll_mass(a, q[:, IPHI], mass_matrix(a, c1, s1, E1, Em1, g1))
         dw = np.einsum("bnk,bk->bn", g0 - g1, w)
         rhs = np.einsum("bkl,bl->bk", M, w) + np.einsum("n,bnk,bn->bk", a.k_spin * changed, g1, dw)
         if a.any_exact_b:  # the spin's impulse also reaches the yaw through a cambered axle
